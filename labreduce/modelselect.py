@@ -34,6 +34,52 @@ import numpy as np
 from labreduce.errors import InputError
 
 CRITERIA = ("F", "aicc")
+POLICIES = ("simplest", "full")
+
+#: Settings every reduction with a nested alternative takes (impact, cyclone, jet).
+SELECTION_DEFAULTS = {"model_selection": "simplest", "selection_criterion": "F", "selection_alpha": 0.05}
+SELECTION_MEANINGS = {
+    "model_selection": "simplest: export the simplest nested model the data do not reject (no intercept/threshold, "
+                       "a common exponent); full: always the thesis's full form",
+    "selection_criterion": "F (nested F-test, default) or aicc (small-sample Akaike, lower by more than 2)",
+    "selection_alpha": "significance level of the F-test that rejects the simpler model",
+}
+
+
+@dataclass(frozen=True)
+class SelectionPolicy:
+    """How a reduction chooses between a model and its simpler nested alternative (settings
+    ``model_selection``, ``selection_criterion``, ``selection_alpha``)."""
+
+    mode: str = "simplest"
+    criterion: str = "F"
+    alpha: float = 0.05
+
+    def choose(self, comparison: "NestedComparison") -> bool:
+        """True when the simpler model is the one to use: the comparison kept it and the mode allows it."""
+        return self.mode == "simplest" and comparison.keeps_simple
+
+
+def selection_policy(settings: dict) -> SelectionPolicy:
+    """The :class:`SelectionPolicy` of a reduction's settings, refusing unknown values (InputError naming the
+    setting)."""
+    mode = str(settings.get("model_selection", "simplest")).strip().lower()
+    if mode not in POLICIES:
+        raise InputError("unknown model-selection policy", field="model_selection", expected=" or ".join(POLICIES),
+                         got=settings.get("model_selection"))
+    crit = str(settings.get("selection_criterion", "F")).strip()
+    crit = {"f": "F", "aicc": "aicc", "aic": "aicc"}.get(crit.lower(), crit)
+    if crit not in CRITERIA:
+        raise InputError("unknown model-selection criterion", field="selection_criterion",
+                         expected=" or ".join(CRITERIA), got=settings.get("selection_criterion"))
+    try:
+        alpha = float(settings.get("selection_alpha", 0.05))
+    except (TypeError, ValueError):
+        alpha = math.nan
+    if not 0.0 < alpha < 0.5:
+        raise InputError("significance level out of range", field="selection_alpha", expected="a number in (0, 0.5)",
+                         got=settings.get("selection_alpha"))
+    return SelectionPolicy(mode, crit, alpha)
 
 
 def aicc_least_squares(rss: float, n: int, k: int) -> float:

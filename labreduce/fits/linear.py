@@ -34,6 +34,11 @@ class LineFit:
     weighted: bool = False
     method: str = "OLS"
     notes: list[str] = field(default_factory=list)
+    weights: np.ndarray | None = None  # the WLS weights used (ones for OLS): a nested comparison reuses them
+
+    @property
+    def through_origin(self) -> bool:
+        return self.method.endswith("through the origin")
 
     def predict(self, x):
         return self.slope * np.asarray(x, float) + self.intercept
@@ -72,7 +77,7 @@ class LineFit:
 
 
 def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line fit",
-             cov_type: str = "nonrobust") -> LineFit:
+             cov_type: str = "nonrobust", through_origin: bool = False) -> LineFit:
     """Least-squares straight line y = slope·x + intercept with standard errors and intervals.
 
     Parameters
@@ -88,6 +93,9 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
     cov_type : str
         statsmodels covariance type: ``"nonrobust"`` (default) or a heteroscedasticity-consistent one (``"HC3"``),
         for when the weights model the variance only approximately.
+    through_origin : bool
+        Fit y = slope·x (the intercept fixed at 0, its error and interval 0): the simpler nested model of
+        :func:`labreduce.modelselect.compare_intercept`. R² stays the centred one, comparable with the full line.
 
     Raises
     ------
@@ -109,14 +117,21 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
     if np.ptp(x) <= 1e-12 * max(1.0, np.max(np.abs(x))):
         raise InputError(f"{what}: all points share one abscissa value, the slope is not identified",
                          expected="at least two distinct x values")
-    X = sm.add_constant(x, has_constant="add")
-    if weights is None:
-        res = sm.OLS(y, X).fit(cov_type=cov_type)
-        method = "OLS"
-    else:
-        w = np.asarray(weights, float)
-        res = sm.WLS(y, X, weights=w).fit(cov_type=cov_type)
-        method = "WLS"
+    X = x[:, None] if through_origin else sm.add_constant(x, has_constant="add")
+    w = np.ones_like(x) if weights is None else np.asarray(weights, float)
+    res = sm.WLS(y, X, weights=w).fit(cov_type=cov_type)
+    method = "OLS" if weights is None else "WLS"
+    if through_origin:
+        ci1 = np.asarray(res.conf_int(alpha=1 - level))[0]
+        c = float(np.asarray(res.cov_params())[0, 0])
+        ybar = np.sum(w * y) / np.sum(w)
+        r2 = 1.0 - float(res.ssr) / float(np.sum(w * (y - ybar) ** 2))  # centred, as for the full line
+        return LineFit(
+            slope=float(res.params[0]), intercept=0.0, slope_se=float(res.bse[0]), intercept_se=0.0,
+            slope_ci=(float(ci1[0]), float(ci1[1])), intercept_ci=(0.0, 0.0),
+            covariance=np.array([[0.0, 0.0], [0.0, c]]), r2=r2, n=int(res.nobs), dof=int(res.df_resid),
+            sigma=float(np.sqrt(res.scale)), x=x, y=y, residuals=np.asarray(res.resid),
+            weighted=weights is not None, method=method + " through the origin", weights=w)
     ci = res.conf_int(alpha=1 - level)
     cov = np.asarray(res.cov_params())
     return LineFit(
@@ -125,4 +140,4 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
         slope_ci=(float(ci[1][0]), float(ci[1][1])), intercept_ci=(float(ci[0][0]), float(ci[0][1])),
         covariance=cov, r2=float(res.rsquared), n=int(res.nobs), dof=int(res.df_resid),
         sigma=float(np.sqrt(res.scale)), x=x, y=y, residuals=np.asarray(res.resid), weighted=weights is not None,
-        method=method)
+        method=method, weights=w)
