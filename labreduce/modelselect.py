@@ -143,7 +143,7 @@ class NestedComparison:
 
 def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: int, n: int, *,
                    simple: str = "simple", full: str = "full", criterion: str = "F", alpha: float = 0.05,
-                   fits: dict | None = None) -> NestedComparison:
+                   fits: dict | None = None, wald: tuple[float, str] | None = None) -> NestedComparison:
     """Decide between a simple model and a fuller one it is nested in.
 
     Parameters
@@ -158,6 +158,10 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
         See the module docstring.
     alpha : float
         Significance level of the F-test.
+    wald : (F, label), optional
+        A Wald F statistic of the restriction computed with a heteroscedasticity-robust covariance (label names
+        it, e.g. "HC3"); it replaces the RSS-based F so that the test agrees with the intervals the fit reports
+        (for one restriction F = t² of the dropped parameter). AICc stays RSS-based.
 
     Returns
     -------
@@ -177,7 +181,11 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
                          expected=f"more than {k_simple} points")
     dof = n - k_full
     drss = max(rss_simple - rss_full, 0.0)  # a nested full fit cannot be worse; guard a local-minimum full fit
-    if dof > 0 and rss_full > 0:
+    test = "F-test"
+    if dof > 0 and wald is not None:
+        F, test = float(wald[0]), f"{wald[1]} Wald F-test"
+        p = float(stats.f.sf(F, k_full - k_simple, dof))
+    elif dof > 0 and rss_full > 0:
         F = (drss / (k_full - k_simple)) / (rss_full / dof)
         p = float(stats.f.sf(F, k_full - k_simple, dof))
     elif dof > 0:
@@ -190,9 +198,9 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
                              "it cannot be tested against the data")
     elif criterion == "F":
         if p < alpha:
-            kept, why = full, f"F-test rejects the {simple} model (p = {p:.3g} < {alpha:g})"
+            kept, why = full, f"{test} rejects the {simple} model (p = {p:.3g} < {alpha:g})"
         else:
-            kept, why = simple, f"F-test does not reject the {simple} model (p = {p:.3g} ≥ {alpha:g})"
+            kept, why = simple, f"{test} does not reject the {simple} model (p = {p:.3g} ≥ {alpha:g})"
     else:
         if a0 - a1 > 2.0:
             kept, why = full, f"AICc lower by {a0 - a1:.2f} (> 2) for the {full} model"
@@ -321,11 +329,13 @@ def compare_threshold(y, xs: dict, weights=None, refs: dict | None = None, crite
 
 
 def compare_intercept(x, y, weights=None, criterion: str = "F", alpha: float = 0.05,
-                      what: str = "straight line") -> NestedComparison:
+                      what: str = "straight line", cov_type: str = "nonrobust") -> NestedComparison:
     """Straight line with intercept, y = c x − b, against a line through the origin (b = 0); (weighted) OLS.
 
     The unification lines of the cyclone (Fig 4-13) and impact (Eq 3-14) data: a line through the origin means
-    no transition velocity (any impact energy breaks particles).
+    no transition velocity (any impact energy breaks particles). With a robust ``cov_type`` (e.g. ``"HC3"``, what
+    the impact fit reports its intervals with) the F statistic is the robust Wald one, (b / se_HC3(b))², so the test
+    and the interval of b agree; otherwise the classical RSS F-test.
     """
     import statsmodels.api as sm
 
@@ -336,9 +346,13 @@ def compare_intercept(x, y, weights=None, criterion: str = "F", alpha: float = 0
     w = np.ones_like(x) if weights is None else np.asarray(weights, float)
     r0 = sm.WLS(y, x[:, None], weights=w).fit()
     r1 = sm.WLS(y, sm.add_constant(x, has_constant="add"), weights=w).fit()
+    wald = None
+    if cov_type != "nonrobust" and len(x) > 2:
+        rr = sm.WLS(y, sm.add_constant(x, has_constant="add"), weights=w).fit(cov_type=cov_type)
+        wald = (float((rr.params[0] / rr.bse[0]) ** 2), cov_type)
     names = ("line through the origin", "line with intercept")
     return compare_nested(float(r0.ssr), 1, float(r1.ssr), 2, len(x), simple=names[0], full=names[1],
-                          criterion=criterion, alpha=alpha, fits={names[0]: r0, names[1]: r1})
+                          criterion=criterion, alpha=alpha, fits={names[0]: r0, names[1]: r1}, wald=wald)
 
 
 @dataclass

@@ -54,7 +54,7 @@ def test_non_washed_material_has_no_transition_velocity(impact_result):
 def test_ols_is_selectable_and_differs(impact_result):
     from labreduce.experiments.impact import reduce
 
-    ols = reduce(RAW / "impact", fit_weighting="ols")
+    ols = reduce(RAW / "impact", fit_weighting="ols", model_selection="full")  # the estimator, not the selection
     f_ols = next(f for f in ols.fits if (f.material, f.washed) == ("F-CLC", True))
     f_rel = next(f for f in impact_result.fits if (f.material, f.washed) == ("F-CLC", True))
     assert f_ols.line.method == "OLS"

@@ -9,7 +9,8 @@ import pandas as pd
 from labreduce.errors import InputError
 from labreduce.experiments import ExperimentKind, register
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, find_workbooks
-from labreduce.reductions.impact import ImpactResult, reduce_impact_tables
+from labreduce.modelselect import selection_policy
+from labreduce.reductions.impact import ImpactResult, _no_transition_text, reduce_impact_tables
 
 INSTRUCTIONS = """
 One row per test in sheet 'runs'. Masses in grams as weighed: m_feed_g fed, m_mother_g retained on the cut-off
@@ -80,7 +81,8 @@ SCHEMA = WorkbookSchema(
 )
 
 _SETTING_TYPES = {"fit_weighting": str, "fit_errors": str, "balance_resolution_g": float, "representative_size": str, "r_definition": str,
-                  "fit_inclined": lambda s: str(s).strip().lower() in ("1", "true", "yes"), "cutoff_steps": int}
+                  "fit_inclined": lambda s: str(s).strip().lower() in ("1", "true", "yes"), "cutoff_steps": int,
+                  "model_selection": str, "selection_criterion": str, "selection_alpha": float}
 
 
 def _concat(frames: list[pd.DataFrame]) -> pd.DataFrame | None:
@@ -305,9 +307,10 @@ def _report_sections(self: ImpactResult) -> list:
                   f"R20 ∪ R40/3 series; inclined impacts pooled in the fit: {'yes' if st['fit_inclined'] else 'no'}. "
                   f"The line is fitted with an intercept (statsmodels; {st['fit_errors']} standard errors; weighting: "
                   f"{st['fit_weighting']}, i.e. "
-                  + ("ordinary least squares" if st["fit_weighting"] == "ols" else "weighted least squares with "
-                     "weights 1/max(R̂, resolution/m_f)² for a constant relative scatter") + "); first impacts only; "
-                  "runs above R′ are excluded. Intervals are 95 % (Student t)."),
+                  + ("ordinary least squares" if st["fit_weighting"] == "ols" else "feasible weighted least squares "
+                     "for var(R) = s₀² + c²·R̂², a constant relative scatter on top of the weighing noise")
+                  + "); first impacts only; runs above R′ are excluded. Intervals are 95 % (Student t)."),
+        Paragraph(_selection_sentence(st)),
     ])
     from labreduce.reports.format import fmt_number as fn
 
@@ -322,11 +325,15 @@ def _report_sections(self: ImpactResult) -> list:
     for f in self.fits:
         for cut, v in f.v_p0(90).items():
             vrows.append({"material": f.material, "washed": "yes" if f.washed else "no", "cut [µm]": cut,
-                          "v_p0 [m s⁻¹]": "undefined (b_sp ≤ 0)" if v is None else fn(v)})
+                          "v_p0 [m s⁻¹]": _no_transition_text(f) if v is None else fn(v)})
     results = Section("Breakability fits", [
         Table("Straight-line fits of R against X (± standard error)", pd.DataFrame(fit_rows)),
         Table("Transition velocity per feed cut, normal impact (Eq 3-14)", pd.DataFrame(vrows)),
     ])
+    sel = _selection_table(self)
+    if sel is not None:
+        results.blocks.append(Table("Is the intercept b_sp needed? Line through the origin against the line with "
+                                    "intercept, on the fit's weights (issue 8)", sel))
     for name, fig in _figures(self).items():
         cap = {"angles": "Angle analysis: R sin θ against v_p sin θ, and R(1 − sin θ) against v_p cos θ "
                          "(thesis Fig 3-14)",
@@ -343,6 +350,33 @@ def _report_sections(self: ImpactResult) -> list:
     runs_sec = Section("Per-run extents of breakage", [Table("Every run (masses in the tables/runs.csv output)",
                                                              run_tab)])
     return [methods, results, runs_sec]
+
+
+def _selection_sentence(st: dict) -> str:
+    pol = selection_policy(st)
+    crit = (f"a nested F-test at α = {pol.alpha:g}" if pol.criterion == "F"
+            else "AICc (the intercept is kept when it lowers AICc by more than 2)")
+    if pol.mode == "full":
+        return ("Model selection: the line with intercept is used as the thesis fits it (model_selection = full); "
+                f"the line through the origin is still compared by {crit} and the result tabulated.")
+    return ("Model selection: the line through the origin (b_sp = 0, no transition velocity) is the simpler nested "
+            f"model; it is used unless {crit} on the fit's own weights rejects it (model_selection = simplest; "
+            "full always uses the intercept).")
+
+
+def _selection_table(self: ImpactResult) -> pd.DataFrame | None:
+    from labreduce.reports.format import fmt_number as fn
+
+    rows = []
+    for f in self.fits:
+        c = f.selection
+        if c is None:
+            continue
+        rows.append({"material": f.material, "washed": "yes" if f.washed else "no", "n": c.n, "F [-]": fn(c.F),
+                     "p [-]": fn(c.p_value), "AICc, no intercept": fn(c.aicc_simple),
+                     "AICc, intercept": fn(c.aicc_full),
+                     "used": "through the origin (b_sp = 0)" if f.through_origin else "with intercept"})
+    return pd.DataFrame(rows) if rows else None
 
 
 def _summary_rows(self: ImpactResult) -> list[dict]:
@@ -364,13 +398,19 @@ def _kernels(self: ImpactResult) -> list[dict]:
             continue  # dusty material: the line is not the particle's breakability
         g = self.runs[(self.runs["material"] == f.material) & self.runs["in_fit"] & (self.runs["washed"] == f.washed)]
         cov = f.line.covariance  # (intercept, slope); b_sp = −intercept
-        out.append({
-            "type": "single_particle", "material": f.material, "equation": "Eq 3-13/3-14 (4-45/4-46 inclined)",
-            "parameters": {"alpha_H_Kc2": {"value": f.slope, "unit": "m^2/J"},
-                           "b_sp": {"value": f.b_sp, "unit": "dimensionless"},
+        if f.through_origin:  # b_sp fixed at 0 by the model selection: not a fitted parameter
+            b_sp = {"value": 0.0, "unit": "dimensionless", "source": f"model selection ({f.selection.reason})"}
+            covariance = {"names": ["alpha_H_Kc2"], "matrix": [[float(cov[1, 1])]]}
+        else:
+            b_sp = {"value": f.b_sp, "unit": "dimensionless"}
+            covariance = {"names": ["alpha_H_Kc2", "b_sp"],
+                          "matrix": [[float(cov[1, 1]), float(-cov[0, 1])], [float(-cov[0, 1]), float(cov[0, 0])]]}
+        entry = {
+            "type": "single_particle", "material": f.material, "equation": "Eq 3-13/3-14 (4-45/4-46 inclined)"
+            + (", line through the origin" if f.through_origin else ""),
+            "parameters": {"alpha_H_Kc2": {"value": f.slope, "unit": "m^2/J"}, "b_sp": b_sp,
                            "rho_p": {"value": f.density, "unit": "kg/m^3"}},
-            "covariance": {"names": ["alpha_H_Kc2", "b_sp"],
-                           "matrix": [[float(cov[1, 1]), float(-cov[0, 1])], [float(-cov[0, 1]), float(cov[0, 0])]]},
+            "covariance": covariance,
             "validity": {"v_p": {"min": float(g["velocity_m_s"].min()), "max": float(g["velocity_m_s"].max()),
                                  "unit": "m/s"},
                          "d_p": {"min": float(g["feed_lo_um"].min()), "max": float(g["feed_hi_um"].max()),
@@ -378,7 +418,10 @@ def _kernels(self: ImpactResult) -> list[dict]:
                          "theta": {"min": float(g["angle_deg"].min()), "max": float(g["angle_deg"].max()),
                                    "unit": "deg"}},
             "source": "fit", "notes": f"{f.line.method} of {f.r_definition} against X, n = {f.line.n}, "
-                                      f"R² = {f.line.r2:.4f}"})
+                                      f"R² = {f.line.r2:.4f}"}
+        if f.selection is not None:
+            entry["provenance"] = {"model_selection": f.selection_dict()}
+        out.append(entry)
     return out
 
 
@@ -395,6 +438,9 @@ def _add_arguments(p):
     p.add_argument("--normal-only", action="store_true", help="fit normal impacts only")
     p.add_argument("--weighting", choices=("relative", "ols"),
                    help="relative (default: WLS for constant relative scatter) or ols")
+    p.add_argument("--model-selection", choices=("simplest", "full"),
+                   help="simplest (default): drop the intercept b_sp when the data do not reject the line through "
+                        "the origin; full: always fit the thesis's line with intercept")
 
 
 def _settings_from_args(args) -> dict:
@@ -409,6 +455,8 @@ def _settings_from_args(args) -> dict:
         s["fit_weighting"] = args.weighting
     if getattr(args, "normal_only", False):
         s["fit_inclined"] = False
+    if getattr(args, "model_selection", None):
+        s["model_selection"] = args.model_selection
     return s
 
 

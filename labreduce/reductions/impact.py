@@ -14,6 +14,7 @@ import pandas as pd
 from labreduce.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fit_line
 from labreduce.io import clean_json
+from labreduce.modelselect import SELECTION_DEFAULTS, NestedComparison, compare_intercept, selection_policy
 from labreduce.reductions.breakage import (DEFAULT_SIEVE_SERIES_UM, cutoff_sieve, extent_of_breakage,
                                            fragmentation_threshold, representative_size)
 from labreduce.results import ReductionResult
@@ -107,6 +108,21 @@ class BreakabilityFit:
     angles_deg: list[float]
     size_method: str
     notes: list[str] = field(default_factory=list)
+    #: the line with an intercept, fitted first; ``line`` is it, or the line through the origin the data do not reject
+    full_line: LineFit | None = None
+    selection: NestedComparison | None = None  # intercept b_sp against none (F-test on the FGLS weights)
+    policy: str = "full"
+
+    @property
+    def through_origin(self) -> bool:
+        """True when the data did not support the intercept and the line through the origin is used."""
+        return self.line.through_origin
+
+    def selection_dict(self) -> dict | None:
+        if self.selection is None:
+            return None
+        return {**self.selection.to_dict(), "used": self.selection.simple if self.through_origin
+                else self.selection.full, "policy": self.policy}
 
     @property
     def slope(self) -> float:
@@ -114,12 +130,12 @@ class BreakabilityFit:
 
     @property
     def b_sp(self) -> float:
-        return -self.line.intercept
+        return -self.line.intercept + 0.0  # + 0.0: a fixed zero intercept reads 0, not -0
 
     @property
     def b_sp_ci(self) -> tuple[float, float]:
         lo, hi = self.line.intercept_ci
-        return (-hi, -lo)
+        return (-hi + 0.0, -lo + 0.0)
 
     @property
     def transition_defined(self) -> bool:
@@ -142,7 +158,13 @@ class BreakabilityFit:
              "v_p0_m_s": self.v_p0(90.0),
              "v_p0_inclined_m_s": {f"{k}|{a:g}": v for a in self.angles_deg if a != 90
                                    for k, v in self.v_p0(a).items()},
-             "transition_velocity_defined": self.transition_defined, "notes": self.notes}
+             "transition_velocity_defined": self.transition_defined, "notes": self.notes,
+             "model_selection": self.selection_dict()}
+        if self.through_origin and self.full_line is not None:
+            fl = self.full_line
+            d["full_model"] = {"slope_m2_J": fl.slope, "slope_se": fl.slope_se, "slope_ci95": list(fl.slope_ci),
+                               "b_sp": -fl.intercept, "b_sp_se": fl.intercept_se,
+                               "b_sp_ci95": [-fl.intercept_ci[1], -fl.intercept_ci[0]], "r2": fl.r2}
         return d
 
     def report(self) -> str:
@@ -178,8 +200,13 @@ class ImpactResult(ReductionResult):
                       f"R² = {f.line.r2:.4f}",
                       f"    αH/K_c² = {f.slope:.4g} ± {f.line.slope_se:.2g} m² J⁻¹   (95 %: {lo:.4g} … {hi:.4g})",
                       f"    b_sp    = {f.b_sp:.4g} ± {f.line.intercept_se:.2g} [-]      (95 %: {blo:.4g} … {bhi:.4g})"]
+            if f.selection is not None:
+                c = f.selection
+                lines.append(f"    intercept test: F = {c.F:.3g}, p = {c.p_value:.3g}; used: "
+                             + (f"line through the origin (b_sp = 0; {c.reason})" if f.through_origin
+                                else f"line with intercept ({c.reason})"))
             for cut, v in f.v_p0(90).items():
-                lines.append(f"    v_p0({cut} µm) = " + ("undefined (b_sp ≤ 0)" if v is None else f"{v:.3f} m s⁻¹"))
+                lines.append(f"    v_p0({cut} µm) = " + (_no_transition_text(f) if v is None else f"{v:.3f} m s⁻¹"))
         if self.flags:
             lines.append("[[flags]]")
             lines += [f"    {fl}" for fl in self.flags]
@@ -202,6 +229,11 @@ class ImpactResult(ReductionResult):
         return t
 
 
+def _no_transition_text(f: BreakabilityFit) -> str:
+    return ("none (line through the origin: no transition velocity)" if f.through_origin
+            else "undefined (b_sp ≤ 0)")
+
+
 DEFAULT_SETTINGS = {
     "balance_resolution_g": 1e-4,
     "representative_size": "geometric",
@@ -211,6 +243,7 @@ DEFAULT_SETTINGS = {
     "fit_inclined": True,  # pool inclined impacts in the fit through X = ρ d v² sin θ (thesis Figs 3-15, 3-23)
     "fit_weighting": "relative",  # FGLS for a relative scatter of R (see docs/decisions.md); or "ols"
     "fit_errors": "HC3",  # heteroscedasticity-robust standard errors; "nonrobust" for the textbook ones
+    **SELECTION_DEFAULTS,  # keep the line through the origin unless the data reject it (issue 8)
 }
 
 
@@ -248,6 +281,31 @@ def breakability_line(X, R, r_floor, weighting: str = "relative", what: str = "b
     return line
 
 
+def select_breakability_line(line: LineFit, policy, cov_type: str = "HC3", what: str = "breakability fit"
+                             ) -> tuple[LineFit, LineFit, NestedComparison | None]:
+    """The breakability line the data support: R = slope·X − b_sp, or R = slope·X when b_sp is not needed.
+
+    The intercept is tested by the nested F-test (or AICc) of :func:`labreduce.modelselect.compare_intercept` on the
+    same weights as ``line`` (the FGLS variance model of :func:`breakability_line`, held fixed), so both models
+    are judged on one residual definition; with robust ``cov_type`` errors (HC3, the default) the F statistic is
+    the robust Wald one, so the test agrees with the interval of b_sp the fit reports. Under ``policy.mode == "simplest"`` a line through the origin that the
+    data do not reject replaces ``line`` (refitted with those weights and ``cov_type`` errors). Returns
+    ``(used, full, comparison)``; ``comparison`` is None when the test cannot be made (fewer than three points).
+    """
+    try:
+        cmp = compare_intercept(line.x, line.y, weights=line.weights, criterion=policy.criterion,
+                                alpha=policy.alpha, what=what, cov_type=cov_type)
+    except InputError:
+        return line, line, None
+    if not policy.choose(cmp):
+        return line, line, cmp
+    used = fit_line(line.x, line.y, weights=line.weights if line.weighted else None, what=what,
+                    cov_type=cov_type, through_origin=True)
+    used.method = f"{line.method}, through the origin"
+    used.notes = list(line.notes) + [f"intercept dropped: {cmp.reason}"]
+    return used, line, cmp
+
+
 def reduce_impact_tables(runs: pd.DataFrame, materials: pd.DataFrame, calibration: pd.DataFrame | None,
                          sieve: pd.DataFrame | None, settings: dict | None = None,
                          files: list | None = None, flags: list | None = None) -> ImpactResult:
@@ -257,6 +315,7 @@ def reduce_impact_tables(runs: pd.DataFrame, materials: pd.DataFrame, calibratio
     in error messages.
     """
     st = {**DEFAULT_SETTINGS, **(settings or {})}
+    policy = selection_policy(st)
     if st["r_definition"] not in R_DEFINITIONS:
         raise InputError("unknown R definition", field="r_definition", expected="one of " + ", ".join(R_DEFINITIONS),
                          got=st["r_definition"])
@@ -374,13 +433,21 @@ def reduce_impact_tables(runs: pd.DataFrame, materials: pd.DataFrame, calibratio
             flags.append(Flag("fit_not_identified", label, e.message + (f"; {e.expected}" if e.expected else ""),
                               level="error"))
             continue
+        line, full, cmp = select_breakability_line(line, policy, st["fit_errors"], label)
         cuts = sorted({(float(a), float(b)) for a, b in zip(runs.loc[runs["material"] == mat, "feed_lo_um"],
                                                               runs.loc[runs["material"] == mat, "feed_hi_um"])},
                       reverse=True)
         f = BreakabilityFit(material=mat, washed=bool(washed), r_definition=rdef, line=line,
                             density=float(g["density_kg_m3"].iloc[0]), cuts=cuts,
-                            angles_deg=sorted(set(g["angle_deg"].astype(float))), size_method=st["representative_size"])
-        if not f.transition_defined:
+                            angles_deg=sorted(set(g["angle_deg"].astype(float))), size_method=st["representative_size"],
+                            full_line=full, selection=cmp, policy=policy.mode)
+        if f.through_origin:
+            why = (f"the data do not support an intercept b_sp ({cmp.reason}): the line through the origin is used, "
+                   "b_sp = 0 and there is no transition velocity (any impact energy breaks particles); "
+                   "model_selection=full gives the line with intercept")
+            f.notes.append(why)
+            flags.append(Flag("model_selection", label, why, level="info"))
+        elif not f.transition_defined:
             why = (f"b_sp = {f.b_sp:.3g} ≤ 0: the line gives breakage at zero impact energy (R > 0 at X = 0, "
                    "typically dust adhering to non-washed particles); the transition velocity is undefined")
             f.notes.append(why)
