@@ -259,7 +259,8 @@ def compare_common_exponent(y, xs: dict, pair: tuple[str, str], criterion: str =
 
 @dataclass
 class ThresholdFit:
-    """Least-squares power law with an optional threshold term: y = A Π x_k^e_k − b (b = 0 when not fitted)."""
+    """Least-squares power law with an optional threshold term: y = A Π (x_k/ref_k)^e_k − b (b = 0 when not
+    fitted); with ``common`` = (a, b) the two exponents are one parameter (e_a = e_b)."""
 
     A: float
     b: float
@@ -268,15 +269,27 @@ class ThresholdFit:
     n: int
     k: int
     success: bool
+    refs: dict = field(default_factory=dict)
+    common: tuple | None = None  # (a, b): e_b tied to e_a
+    with_threshold: bool = False
 
     def predict(self, **x):
         y = np.full(np.shape(next(iter(x.values()))), self.A, float)
         for k, e in self.exponents.items():
-            y = y * np.asarray(x[k], float) ** e
+            y = y * (np.asarray(x[k], float) / self.refs.get(k, 1.0)) ** e
         return y - self.b
 
 
-def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=None) -> ThresholdFit:
+def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=None,
+                             common: tuple[str, str] | None = None) -> ThresholdFit:
+    """Nonlinear least squares (lmfit, Levenberg-Marquardt) of y = A Π (x_k/ref_k)^e_k − b on the original scale.
+
+    Residuals (y − prediction)·w with w = ``weights`` (1/σ) or 1; ``with_threshold`` False fixes b = 0; ``common``
+    = (a, b) ties e_b to e_a (lmfit ``expr``), the common-exponent model, one parameter fewer. The RSS is that of
+    the weighted residuals (unweighted: in the units of y²), so every model of one question shares one residual
+    definition. ``start`` (a ThresholdFit) gives the starting values; a common exponent starts at the mean of the
+    start's two exponents.
+    """
     import lmfit
 
     y = np.asarray(y, float)
@@ -285,8 +298,14 @@ def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=N
     w = np.ones_like(y) if weights is None else np.asarray(weights, float) * s  # residuals in y/s units
     p = lmfit.Parameters()
     p.add("A", value=(start.A / s) if start else float(np.max(y / s)), min=0)
+    e0 = {k: (start.exponents[k] if start else 1.0) for k in xs}
+    if common:
+        e0[common[0]] = e0[common[1]] = 0.5 * (e0[common[0]] + e0[common[1]])
     for k in xs:
-        p.add(f"e_{k}", value=start.exponents[k] if start else 1.0)
+        if common and k == common[1]:
+            p.add(f"e_{k}", expr=f"e_{common[0]}")
+        else:
+            p.add(f"e_{k}", value=e0[k])
     p.add("b", value=(start.b / s) if (start and with_threshold) else 0.0, vary=with_threshold)
 
     def resid(par):
@@ -298,7 +317,20 @@ def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=N
     return ThresholdFit(A=float(out.params["A"].value) * s, b=float(out.params["b"].value) * s,
                         exponents={k: float(out.params[f"e_{k}"].value) for k in xs},
                         rss=float(np.sum(r ** 2)) * (1.0 if weights is not None else s * s), n=len(y),
-                        k=len(xs) + 1 + int(with_threshold), success=bool(out.success))
+                        k=len(xs) + 1 + int(with_threshold) - int(bool(common)), success=bool(out.success),
+                        refs=dict(refs), common=tuple(common) if common else None,
+                        with_threshold=bool(with_threshold))
+
+
+def _loglinear_start(y, xs, refs, what):
+    from labreduce.fits.powerlaw import fit_power_law_loglinear
+
+    pos = y > 0
+    ll = fit_power_law_loglinear(y[pos], {k: v[pos] / refs[k] for k, v in xs.items()}, what=what)
+    return ThresholdFit(ll.prefactor, 0.0, ll.exponents, math.nan, len(y), len(xs) + 1, True, dict(refs))
+
+
+THRESHOLD_NAMES = ("power law without threshold", "power law with threshold")
 
 
 def compare_threshold(y, xs: dict, weights=None, refs: dict | None = None, criterion: str = "F",
@@ -310,22 +342,76 @@ def compare_threshold(y, xs: dict, weights=None, refs: dict | None = None, crite
     law, so the fuller fit cannot end worse than the simpler one by a bad start. Points with y ≤ 0 are allowed
     (a threshold law can predict them) but the pure law's log-linear start uses only y > 0.
     """
-    from labreduce.fits.powerlaw import fit_power_law_loglinear
-
     y = np.asarray(y, float)
     xs = {k: np.asarray(v, float) for k, v in xs.items()}
     refs = refs or {k: float(np.median(v)) for k, v in xs.items()}
-    pos = y > 0
-    ll = fit_power_law_loglinear(y[pos], {k: v[pos] / refs[k] for k, v in xs.items()}, what=what)
+    start = _loglinear_start(y, xs, refs, what)
     if len(y) <= len(xs) + 2:
         raise InputError(f"{what}: {len(y)} point(s) cannot test a threshold term ({len(xs) + 2} parameters)",
                          expected=f"more than {len(xs) + 2} points")
-    start = ThresholdFit(ll.prefactor, 0.0, ll.exponents, math.nan, len(y), len(xs) + 1, True)
     pure = _fit_threshold_power_law(y, xs, refs, weights, False, start)
     thr = _fit_threshold_power_law(y, xs, refs, weights, True, pure)
-    names = ("power law without threshold", "power law with threshold")
+    names = THRESHOLD_NAMES
     return compare_nested(pure.rss, pure.k, thr.rss, thr.k, len(y), simple=names[0], full=names[1],
                           criterion=criterion, alpha=alpha, fits={names[0]: pure, names[1]: thr})
+
+
+def common_exponent_names(pair: tuple[str, str]) -> tuple[str, str]:
+    a, b = pair
+    return f"common exponent for {a} and {b}", f"separate exponents for {a} and {b}"
+
+
+def compare_common_exponent_nls(y, xs: dict, pair: tuple[str, str], weights=None, refs: dict | None = None,
+                                with_threshold: bool = False, criterion: str = "F", alpha: float = 0.05,
+                                what: str = "power law", full_fit: ThresholdFit | None = None) -> NestedComparison:
+    """Separate exponents for the two variables in ``pair`` against one common exponent, within one power-law
+    family (with or without the threshold term b), by the same weighted NLS as :func:`compare_threshold`.
+
+    Full: y = A Π (x_k/ref_k)^e_k − b; simple: the same with e_a = e_b (lmfit ``expr``). Both on the original
+    scale with residuals (y − fit)·weights, the residual definition of the threshold question, so the two
+    questions can be asked one after the other (Seber & Wild 1989, §5.3: the F-test is approximate for a
+    nonlinear model). The common-exponent fit starts from the log-linear fit of y against x_a·x_b; the separate
+    one from the common fit (and from ``full_fit``, a fit of the full model already made, if given: the better of
+    the two is kept), so the fuller fit cannot end worse by a bad start.
+
+    Where the pair's variables are collinear on log axes or one takes a single value, only the common exponent is
+    identified: it is kept with that reason (no F, p). Raises InputError when even it is not identified.
+    """
+    from labreduce.fits.powerlaw import check_identifiable
+
+    a, b = pair
+    if a not in xs or b not in xs:
+        raise ValueError(f"pair {pair} not among the variables {list(xs)}")
+    y = np.asarray(y, float)
+    xs = {k: np.asarray(v, float) for k, v in xs.items()}
+    refs = refs or {k: float(np.median(v)) for k, v in xs.items()}
+    names = common_exponent_names(pair)
+    n = len(y)
+    k_full = len(xs) + 1 + int(with_threshold)
+    if n <= k_full - 1:
+        raise InputError(f"{what}: {n} point(s) cannot test a common exponent ({k_full} parameters)",
+                         expected=f"more than {k_full - 1} points")
+    # the common-exponent model is a power law of x_a·x_b: start from its log-linear fit
+    prod = {f"{a}·{b}": xs[a] * xs[b], **{k: v for k, v in xs.items() if k not in pair}}
+    prod_refs = {f"{a}·{b}": refs[a] * refs[b], **{k: refs[k] for k in xs if k not in pair}}
+    ll = _loglinear_start(y, prod, prod_refs, what)
+    e = ll.exponents[f"{a}·{b}"]
+    start = ThresholdFit(ll.A, 0.0, {k: (e if k in pair else ll.exponents[k]) for k in xs}, math.nan, n,
+                         k_full - 1, True, dict(refs))
+    simple = _fit_threshold_power_law(y, xs, refs, weights, with_threshold, start, common=pair)
+    try:
+        check_identifiable(xs, what)
+    except InputError as err:
+        if "collinear" not in err.message and "single value" not in err.message:
+            raise
+        return NestedComparison(names[0], names[1], n, simple.k, k_full, simple.rss, math.nan, criterion, alpha,
+                                math.nan, math.nan, aicc_least_squares(simple.rss, n, simple.k), math.nan, names[0],
+                                f"the separate exponents are not identified: {err.message}", {names[0]: simple})
+    full = _fit_threshold_power_law(y, xs, refs, weights, with_threshold, simple)
+    if full_fit is not None and full_fit.rss < full.rss:
+        full = full_fit
+    return compare_nested(simple.rss, simple.k, full.rss, full.k, n, simple=names[0], full=names[1],
+                          criterion=criterion, alpha=alpha, fits={names[0]: simple, names[1]: full})
 
 
 def compare_intercept(x, y, weights=None, criterion: str = "F", alpha: float = 0.05,
@@ -390,28 +476,43 @@ def compare_mixture_components(candidates, criterion: str = "aicc") -> Component
     return ComponentSelection(comps, last, "every added component was supported" if comps else "only one candidate")
 
 
-def jet_power_law_comparisons(table, sigma=None, u_ref: float = 55.0, d_ref: float = 0.005) -> dict:
-    """The two nested questions of the jet power law on a table of steady jet rates (columns ``u_jet_m_s``,
-    ``d_or_m``, ``R_jet_per_s``, as :func:`labreduce.reductions.jet.jet_power_law_fits` takes):
+def jet_power_law_comparisons(table, sigma=None, u_ref: float = 55.0, d_ref: float = 0.005,
+                              policy: SelectionPolicy | None = None) -> dict:
+    """The two nested questions of the jet power law, asked one after the other on a table of steady jet rates
+    (columns ``u_jet_m_s``, ``d_or_m``, ``R_jet_per_s``, as :func:`labreduce.reductions.jet.jet_power_law_fits`
+    takes), both by NLS on the original scale with residuals weighted by 1/σ (``sigma``: the rates' standard
+    errors; unweighted without), i.e. one residual definition:
 
-    ``threshold``: Ṙ = A (u/u_ref)^x (d/d_ref)^y − b against b = 0 (weighted by 1/σ when ``sigma``, the rates'
-    standard errors, is given); ``common_exponent``: x = y against separate x, y (log-linear, rates > 0).
-    Each value is a :class:`NestedComparison` or, when it cannot be decided, the InputError's message.
+    1. ``threshold``: Ṙ = A (u/u_ref)^x (d/d_ref)^y − b against b = 0 (separate exponents);
+    2. ``common_exponent``: x = y against separate x, y, *within the family step 1 keeps* (with the threshold term
+       unless ``policy`` uses the pure law; without ``policy``, the family the data keep; when step 1 cannot be
+       decided, the thesis's family with the threshold).
+
+    ``policy`` (a :class:`SelectionPolicy`) gives the criterion and α (default F, 0.05) and, with mode "full",
+    asks step 2 within the threshold family the full model uses. Each value is a :class:`NestedComparison` or,
+    when it cannot be decided, the InputError's message; ``common_exponent_family`` names the family of step 2.
     """
-    t = table[np.isfinite(table["R_jet_per_s"])]
+    policy = policy or SelectionPolicy()
+    ok = np.isfinite(table["R_jet_per_s"]).to_numpy()
+    t = table[ok]
     R = t["R_jet_per_s"].to_numpy(float)
     xs = {"u_jet": t["u_jet_m_s"].to_numpy(float), "d_or": t["d_or_m"].to_numpy(float)}
+    refs = {"u_jet": u_ref, "d_or": d_ref}
     out: dict = {}
-    w = None if sigma is None else 1.0 / np.asarray(sigma, float)[np.isfinite(table["R_jet_per_s"]).to_numpy()]
+    w = None if sigma is None else 1.0 / np.asarray(sigma, float)[ok]
     try:
-        out["threshold"] = compare_threshold(R, xs, weights=w, refs={"u_jet": u_ref, "d_or": d_ref},
-                                             what="jet power law")
+        out["threshold"] = compare_threshold(R, xs, weights=w, refs=refs, criterion=policy.criterion,
+                                             alpha=policy.alpha, what="jet power law")
     except InputError as e:
         out["threshold"] = e.message
-    pos = R > 0
+    thr = out["threshold"]
+    with_threshold = not (isinstance(thr, NestedComparison) and policy.choose(thr))
+    full_fit = thr.fits.get(THRESHOLD_NAMES[int(with_threshold)]) if isinstance(thr, NestedComparison) else None
+    out["common_exponent_family"] = THRESHOLD_NAMES[int(with_threshold)]
     try:
-        out["common_exponent"] = compare_common_exponent(R[pos], {k: v[pos] for k, v in xs.items()},
-                                                         ("u_jet", "d_or"), what="jet power law")
+        out["common_exponent"] = compare_common_exponent_nls(
+            R, xs, ("u_jet", "d_or"), weights=w, refs=refs, with_threshold=with_threshold,
+            criterion=policy.criterion, alpha=policy.alpha, what="jet power law", full_fit=full_fit)
     except InputError as e:
         out["common_exponent"] = e.message
     return out

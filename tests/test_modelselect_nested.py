@@ -159,7 +159,11 @@ def test_jet_reduction_reports_its_nested_model_comparisons():
 
     doc = reduce(Path(__file__).resolve().parents[1] / "raw_data" / "jet").to_json()
     ms = doc["power_law"]["model_selection"]
-    assert set(ms) == {"threshold", "common_exponent"}
-    for cmp in ms.values():
+    assert set(ms) >= {"threshold", "common_exponent", "used", "policy"}
+    assert ms["policy"] == "simplest"
+    for cmp in (ms["threshold"], ms["common_exponent"]):
         assert cmp["kept"] in (cmp["simple"], cmp["full"]) and cmp["reason"]
         assert (cmp["p_value"] < cmp["alpha"]) == (cmp["kept"] == cmp["full"])
+        assert cmp["used"] == cmp["kept"]  # policy "simplest": what the data keep is what is used
+    # the common-exponent question is asked within the family the threshold question kept
+    assert ms["common_exponent"]["family"] == ms["threshold"]["kept"]

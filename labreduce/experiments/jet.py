@@ -14,6 +14,7 @@ import pandas as pd
 
 from labreduce.errors import Flag, InputError
 from labreduce.experiments import ExperimentKind, register
+from labreduce.modelselect import SELECTION_MEANINGS
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, row_error, find_workbooks
 from labreduce.reductions import jet as rj
 from labreduce.reductions.jet import JetResult, Setup, reduce_jet_tables
@@ -36,7 +37,8 @@ Optional sheet 'fluidisation_curve': u_m_s, dp_Pa (porous base only) for u_mf fr
 Optional sheet 'settings' (setting, value): bed_mass_basis (measurement|interval_start|initial),
 steady_threshold_percent (15), steady_count (2), steady_value (window_mean|median|last), window_from
 (run_end|run_start), drift_limit_percent (15), bb_source (conditioning|all|first|last), fit_weighting (gls|ols),
-exponents (fit or x,y such as 2,1.7), exponent_decimals (1), tdh_margin (1.5).
+exponents (fit or x,y such as 2,1.7), exponent_decimals (1), tdh_margin (1.5), model_selection (simplest|full),
+selection_criterion (F|aicc), selection_alpha (0.05).
 Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce reduce jet PATH
 """
 
@@ -120,7 +122,8 @@ _SETTING_TYPES = {"bed_mass_basis": str, "steady_threshold_percent": float, "ste
                   "window_from": str, "drift_limit_percent": _opt_float, "bb_source": str, "fit_weighting": str,
                   "exponents": str, "exponent_decimals": int, "tdh_margin": float, "jet_height_ratio_max": float,
                   "slug_ratio_max": float, "u_sup_tolerance": float, "reference_u_jet_m_s": _opt_float,
-                  "reference_d_or_mm": _opt_float, "sensitivity": _bool}
+                  "reference_d_or_mm": _opt_float, "sensitivity": _bool, "model_selection": str,
+                  "selection_criterion": str, "selection_alpha": float}
 
 
 def _nan_none(v):
@@ -292,15 +295,19 @@ def result_json(r: JetResult) -> dict:
     pl = {"loglinear": _fit_json(r.fits.get("loglinear")), "nls": _fit_json(r.fits.get("nls")),
           "offset_nls": _fit_json(r.fits.get("offset_nls")), "u_ref_m_s": _f(r.fits.get("u_ref")),
           "d_ref_mm": _f(r.fits.get("d_ref") * 1e3) if r.fits.get("d_ref") else None,
-          "model_selection": {k: (v.to_dict() if hasattr(v, "to_dict") else {"undecided": v})
-                              for k, v in (r.fits.get("model_selection") or {}).items()}}
+          "model_selection": r.fits["selection"].to_dict() if r.fits.get("selection") else {},
+          "kept": _fit_json(r.fits.get("kept"))}
     if r.unification is not None:
         u = r.unification.to_dict()
         kernel = {"c_jet": u["c_jet"], "c_jet_unit": u["c_jet_unit"], "c_jet_se": u["c_jet_se"],
                   "c_jet_ci95": u["c_jet_ci95"], "b_jet": u["b_jet_per_s"], "b_jet_se": u["b_jet_se"],
                   "b_jet_ci95": u["b_jet_ci95"], "x": u["x"], "y": u["y"], "X0": u["X0"],
                   "alpha_H_Kc2": r.setup.alpha_H_Kc2, "rho_p": r.setup.rho_p, "line": u,
-                  "u_jet0_m_s": {k: {"value": _f(v["value"]), "se": _f(v["se"])} for k, v in r.u_jet0_table().items()}}
+                  "u_jet0_m_s": {k: {"value": _f(v["value"]), "se": _f(v["se"])} for k, v in r.u_jet0_table().items()},
+                  "through_origin": r.unification.through_origin,
+                  "model": r.fits["selection"].used if r.fits.get("selection") else None}
+        if r.unification.through_origin:
+            kernel["transition_velocity"] = "none: b_jet = 0 by model selection (no transition velocity)"
     else:
         kernel = {"c_jet": None, "b_jet": None, "x": None, "y": None, "u_jet0_m_s": {}}
     checks = [{k: (_f(v) if isinstance(v, (float, np.floating)) else v) for k, v in rec.items()}
@@ -450,8 +457,20 @@ class JetCampaign(ReductionResult):
             if f is not None:
                 lines.append(f"    power law with intercept (lmfit): x = {n(f.x)} [{n(f.ci['x'][0])}, "
                              f"{n(f.ci['x'][1])}], y = {n(f.y)} [{n(f.ci['y'][0])}, {n(f.ci['y'][1])}]")
+            k = e.fits.get("kept")
+            if k is not None and k is not f:
+                lines.append(f"    kept: {k.model} (lmfit): x = {n(k.x)} [{n(k.ci['x'][0])}, {n(k.ci['x'][1])}], "
+                             f"y = {n(k.y)}, b = {n(k.b)} 1/s")
+            sel = e.fits.get("selection")
+            if sel is not None:
+                lines += [f"    model selection: {t}" for t in sel.sentences()]
             u = e.unification
-            if u is not None:
+            if u is not None and u.through_origin:
+                lines.append(f"    kernel (x = {n(u.x)}, y = {n(u.y)}): c_jet = {n(u.c_jet)} {u.c_jet_unit()} "
+                             f"[{n(u.line.slope_ci[0])}, {n(u.line.slope_ci[1])}], b_jet = 0 (model selection; "
+                             "line through the origin)")
+                lines.append("    u_jet,0: none (no transition velocity: b_jet = 0)")
+            elif u is not None:
                 lines.append(f"    kernel (x = {n(u.x)}, y = {n(u.y)}): c_jet = {n(u.c_jet)} {u.c_jet_unit()} "
                              f"[{n(u.line.slope_ci[0])}, {n(u.line.slope_ci[1])}], b_jet = {n(u.b_jet)} 1/s "
                              f"[{n(-u.line.intercept_ci[1])}, {n(-u.line.intercept_ci[0])}]")
@@ -557,6 +576,10 @@ def figure_power_law(r: JetResult):
     if off is not None:
         a1.plot(uu, off.predict(uu, d_ref), "C0-", lw=1, label=f"A u^{off.x:.2f} d^{off.y:.2f} − b (lmfit)")
         a2.plot(dd * 1e3, off.predict(u_ref, dd), "C0-", lw=1, label=f"A u^{off.x:.2f} d^{off.y:.2f} − b (lmfit)")
+    kept = r.fits.get("kept")
+    if kept is not None and kept is not off:
+        a1.plot(uu, kept.predict(uu, d_ref), "C2-.", lw=1.2, label=f"kept: {kept.model}")
+        a2.plot(dd * 1e3, kept.predict(u_ref, dd), "C2-.", lw=1.2, label=f"kept: {kept.model}")
     if ll is not None:
         a1.plot(uu, ll.predict(u_jet=uu, d_or=np.full_like(uu, d_ref)), "C1--", lw=1,
                 label=f"pure power law, log-linear: x = {ll.exponents['u_jet']:.2f}")
@@ -585,7 +608,8 @@ def figure_unification(r: JetResult):
     xs = np.linspace(0, X.max() * 1.05, 200)
     lo, hi = u.line.predict_band(xs)
     ax.fill_between(xs, lo, hi, color="C0", alpha=0.2, label="95 % band of the line")
-    ax.plot(xs, u.line.predict(xs), "C0-", lw=1.2, label=f"Ṙ_jet = {u.c_jet:.3g}·X − {u.b_jet:.3g}")
+    ax.plot(xs, u.line.predict(xs), "C0-", lw=1.2, label=f"Ṙ_jet = {u.c_jet:.3g}·X" + (
+        " (through the origin: b_jet = 0 by model selection)" if u.through_origin else f" − {u.b_jet:.3g}"))
     if u.X0 > 0:
         ax.plot([u.X0], [0], "kx", ms=7, label=f"X₀ = b/c = {u.X0:.3g}")
     ax.axhline(0, color="0.5", lw=0.6)
@@ -621,6 +645,14 @@ def figure_curve(r: JetResult):
 
 # ------------------------------------------------------------------------------------------------ report
 
+def _policy_text(st: dict) -> str:
+    from labreduce.modelselect import selection_policy
+
+    pol = selection_policy(st)
+    return (f"a nested F-test at α = {pol.alpha:g}" if pol.criterion == "F"
+            else "AICc (the fuller form is kept when it lowers AICc by more than 2)")
+
+
 def report_sections(r: JetResult, named: bool = False) -> list:
     from labreduce.reports import Equation, Figure, Paragraph, Section, Table, fmt_number
 
@@ -652,12 +684,21 @@ def report_sections(r: JetResult, named: bool = False) -> list:
         Equation("Ṙ_jet = A (u_jet/u_ref)^x (d_or/d_ref)^y − b_jet   (lmfit; and the pure power law, b = 0)"),
         Equation("Ṙ_jet = c_jet · X − b_jet,   X = αH/K_c² · n_or · ρ_p · u_jet^x · d_or^y", "5-25"),
         Equation("u_jet,0(d_or) = (b_jet / (c_jet αH/K_c² n_or ρ_p d_or^y))^(1/x)"),
+        Paragraph("Model selection (" + ("model_selection = full: the thesis's form is used; the comparisons are "
+                                         "reported only" if st["model_selection"] == "full" else
+                                         "model_selection = simplest") + "): first the power law without the "
+                  "threshold term (b_jet = 0) is tested against the one with it, then one common exponent (x = y) "
+                  "against separate ones within the family kept; both by nonlinear least squares on Ṙ_jet with "
+                  f"residuals weighted by 1/SE, {_policy_text(st)}. The "
+                  "simpler form is used unless the data reject it; without b_jet the unification line goes "
+                  "through the origin (Ṙ_jet = c_jet X) and there is no transition velocity."),
         Paragraph("Fit weighting: " + ("generalised least squares with the rates' known covariance (each Ṙ_tot's "
                                        "standard error, plus the shared Ṙ_bb error in every pair); intervals ±1.96 SE"
                                        if st["fit_weighting"] == "gls" else
                                        "ordinary least squares; intervals from the residual scatter (Student t)")
                   + ". Exponents of the unification line: " + (
-                      f"from the offset power law, rounded to {st['exponent_decimals']} decimal(s)"
+                      f"from the power law kept by the model selection, rounded to {st['exponent_decimals']} "
+                      "decimal(s)"
                       if str(st["exponents"]).strip().lower() == "fit" else f"given ({st['exponents']})") + "."),
         Paragraph("Design checks (§5.3.1): terminal velocity by iterating Eqs 5-16 to 5-18; TDH by Sciazko et al. "
                   "(Eq 5-19, 5-20); jet height by Merry (1975) in its standard form (the printed Eq 5-21 is garbled); "
@@ -717,6 +758,13 @@ def report_sections(r: JetResult, named: bool = False) -> list:
                          "x 95 %": f"{fmt_number(f.ci['x'][0])} … {fmt_number(f.ci['x'][1])}", "y": fmt_number(f.y),
                          "y 95 %": f"{fmt_number(f.ci['y'][0])} … {fmt_number(f.ci['y'][1])}",
                          "b [s⁻¹]": fmt_number(f.b), "R²": fmt_number(f.r2)})
+        k = r.fits.get("kept")
+        if k is not None and k is not f:
+            rows.append({"fit": f"kept: {k.model} (lmfit)", "x": fmt_number(k.x),
+                         "x 95 %": f"{fmt_number(k.ci['x'][0])} … {fmt_number(k.ci['x'][1])}", "y": fmt_number(k.y),
+                         "y 95 %": f"{fmt_number(k.ci['y'][0])} … {fmt_number(k.ci['y'][1])}",
+                         "b [s⁻¹]": fmt_number(k.b) if k.with_threshold else "0 (model selection)",
+                         "R²": fmt_number(k.r2)})
         fit_blocks.append(Table("Jet power law Ṙ_jet ∝ u_jet^x d_or^y", pd.DataFrame(rows)))
         figs["jet_power_law"] = figure_power_law(r)
     if r.unification is not None:
@@ -724,11 +772,17 @@ def report_sections(r: JetResult, named: bool = False) -> list:
         krows = [{"quantity": "c_jet", "value": fmt_number(u.c_jet), "unit": u.c_jet_unit(),
                   "95 %": f"{fmt_number(u.line.slope_ci[0])} … {fmt_number(u.line.slope_ci[1])}"},
                  {"quantity": "b_jet", "value": fmt_number(u.b_jet), "unit": "s^-1",
-                  "95 %": f"{fmt_number(-u.line.intercept_ci[1])} … {fmt_number(-u.line.intercept_ci[0])}"},
+                  "95 %": f"{fmt_number(-u.line.intercept_ci[1])} … {fmt_number(-u.line.intercept_ci[0])}"}
+                 if not u.through_origin else {"quantity": "b_jet", "value": "0 (model selection)", "unit": "s^-1",
+                                               "95 %": "–"},
                  {"quantity": "x, y", "value": f"{fmt_number(u.x)}, {fmt_number(u.y)}", "unit": "-", "95 %": "–"}]
-        for k, v in r.u_jet0_table().items():
-            krows.append({"quantity": f"u_jet,0 at {k} mm", "value": fmt_number(v["value"]), "unit": "m/s",
-                          "95 %": f"± {fmt_number(1.96 * v['se'])}" if v["se"] == v["se"] else "–"})
+        if u.through_origin:
+            krows.append({"quantity": "u_jet,0", "value": "none: no transition velocity (b_jet = 0)", "unit": "m/s",
+                          "95 %": "–"})
+        else:
+            for k, v in r.u_jet0_table().items():
+                krows.append({"quantity": f"u_jet,0 at {k} mm", "value": fmt_number(v["value"]), "unit": "m/s",
+                              "95 %": f"± {fmt_number(1.96 * v['se'])}" if v["se"] == v["se"] else "–"})
         fit_blocks.append(Table(f"Jet kernel from the unification line (αH/K_c² = {fmt_number(u.alpha_H_Kc2)} m² J⁻¹, "
                                 f"ρ_p = {fmt_number(u.rho_p)} kg m⁻³)", pd.DataFrame(krows)))
         figs["unification"] = figure_unification(r)
@@ -745,10 +799,24 @@ def report_sections(r: JetResult, named: bool = False) -> list:
                                               "b_jet [s⁻¹]": sv["b_jet_per_s"], "x (fit)": sv["x_fit"],
                                               "y (fit)": sv["y_fit"],
                                               "u_jet,0 [m/s]": sv["u_jet0_m_s"]})))
-    for name, cmp in (r.fits.get("model_selection") or {}).items():
-        what = {"threshold": "Threshold term b_jet", "common_exponent": "Common exponent for u_jet and d_or"}[name]
-        fit_blocks.append(Paragraph(f"{what}: " + (f"{cmp.kept} kept; {cmp.reason}" if hasattr(cmp, "kept")
-                                                   else f"not decided ({cmp})")))
+    sel = r.fits.get("selection")
+    if sel is not None:
+        fit_blocks.append(Paragraph("Model selection (the simplest nested power law the data do not reject, asked in "
+                                    "turn with one residual definition, NLS weighted by 1/SE): "
+                                    + "; ".join(sel.sentences()) + "."))
+        rows = []
+        for label, c in (("threshold term b_jet", sel.threshold), ("common exponent x = y", sel.common_exponent)):
+            if hasattr(c, "kept"):
+                rows.append({"question": label, "simpler": c.simple, "fuller": c.full, "n": c.n,
+                             "F": fmt_number(c.F), "p": fmt_number(c.p_value),
+                             "AICc simpler": fmt_number(c.aicc_simple), "AICc fuller": fmt_number(c.aicc_full),
+                             "kept by the data": c.kept})
+            else:
+                rows.append({"question": label, "simpler": "–", "fuller": "–", "n": "–", "F": "–", "p": "–",
+                             "AICc simpler": "–", "AICc fuller": "–", "kept by the data": f"not decided: {c}"})
+        fit_blocks.append(Table(f"Nested jet power laws ({sel.policy.criterion}, α = {sel.policy.alpha:g}); the "
+                                f"kernel uses the {sel.used} (model_selection = {sel.policy.mode})",
+                                pd.DataFrame(rows)))
     fits = Section(pre + "Jet power law, unification line and transition velocity", fit_blocks or [
         Paragraph("Not enough steady jet conditions for the fits (see the flags).")])
     ck = r.checks
@@ -788,17 +856,20 @@ def summary_rows(r: JetResult) -> list[dict]:
         rows.append({**base, "condition": f"x = {u.x:g}, y = {u.y:g}", "n": u.line.n, "quantity": "c_jet",
                      "value": u.c_jet, "unit": u.c_jet_unit(), "ci95_lo": u.line.slope_ci[0],
                      "ci95_hi": u.line.slope_ci[1]})
-        rows.append({**base, "condition": f"x = {u.x:g}, y = {u.y:g}", "n": u.line.n, "quantity": "b_jet",
-                     "value": u.b_jet, "unit": "1/s", "ci95_lo": -u.line.intercept_ci[1],
-                     "ci95_hi": -u.line.intercept_ci[0]})
-        for k, v in r.u_jet0_table().items():
+        rows.append({**base, "condition": f"x = {u.x:g}, y = {u.y:g}" + (", b_jet = 0 by model selection"
+                                                                          if u.through_origin else ""),
+                     "n": u.line.n, "quantity": "b_jet", "value": u.b_jet, "unit": "1/s",
+                     "ci95_lo": None if u.through_origin else -u.line.intercept_ci[1],
+                     "ci95_hi": None if u.through_origin else -u.line.intercept_ci[0]})
+        for k, v in ({} if u.through_origin else r.u_jet0_table()).items():
             rows.append({**base, "condition": f"d_or = {k} mm", "n": u.line.n, "quantity": "u_jet0",
                          "value": _f(v["value"]), "unit": "m/s", "ci95_lo": _f(v["value"] - 1.96 * v["se"]),
                          "ci95_hi": _f(v["value"] + 1.96 * v["se"])})
-    f = r.fits.get("offset_nls")
+    f = r.fits.get("kept", r.fits.get("offset_nls"))
     if f is not None:
+        cond = "offset power law" if (f.with_threshold and not f.common) else f.model
         for k in ("x", "y"):
-            rows.append({**base, "condition": "offset power law", "n": f.n, "quantity": k, "value": getattr(f, k),
+            rows.append({**base, "condition": cond, "n": f.n, "quantity": k, "value": getattr(f, k),
                          "unit": "", "ci95_lo": f.ci[k][0], "ci95_hi": f.ci[k][1]})
     return rows
 
@@ -809,22 +880,32 @@ def kernels(r: JetResult) -> list[dict]:
     u = r.unification
     tdh_ok = not any(fl.kind == "design" and "TDH" in fl.where for fl in r.flags)
     if u is not None:
+        sel = r.fits.get("selection")
         cov = u.line.covariance  # (intercept, slope); b_jet = −intercept
         params = {"alpha_H_Kc2": {"value": u.alpha_H_Kc2, "unit": "m^2/J"},
                   "c_jet": {"value": u.c_jet, "unit": u.c_jet_unit(), "stderr": u.line.slope_se, "source": "fit"},
                   "b_jet": {"value": u.b_jet, "unit": "1/s", "stderr": u.line.intercept_se, "source": "fit"},
                   "x": {"value": u.x, "unit": "dimensionless"}, "y": {"value": u.y, "unit": "dimensionless"},
                   "rho_p": {"value": u.rho_p, "unit": "kg/m^3"}}
+        covariance = {"names": ["c_jet", "b_jet"], "matrix": [[float(cov[1, 1]), float(-cov[0, 1])],
+                                                              [float(-cov[0, 1]), float(cov[0, 0])]]}
+        if u.through_origin:
+            why = sel.threshold.reason if sel is not None and hasattr(sel.threshold, "reason") else "no intercept"
+            params["b_jet"] = {"value": 0.0, "unit": "1/s", "source": f"model selection ({why})"}
+            covariance = {"names": ["c_jet"], "matrix": [[float(cov[1, 1])]]}
+        if sel is not None and sel.common:
+            src = f"model selection (x = y: {sel.common_exponent.reason})"
+            params["x"]["source"] = params["y"]["source"] = src
         d_ref = float(jt["d_or_m"].max())
         u0, se0 = u.u_jet0(d_ref)
-        if np.isfinite(u0):
+        if np.isfinite(u0) and not u.through_origin:
             params["u_jet0"] = {"value": u0, "unit": "m/s", "stderr": se0, "source": "fit"}
             params["d_or_ref"] = {"value": d_ref, "unit": "m"}
-        out.append({
-            "type": "jet", "material": r.setup.material, "equation": "Eq 5-25 / 6-43 with the fitted intercept",
-            "parameters": params,
-            "covariance": {"names": ["c_jet", "b_jet"], "matrix": [[float(cov[1, 1]), float(-cov[0, 1])],
-                                                                   [float(-cov[0, 1]), float(cov[0, 0])]]},
+        entry = {
+            "type": "jet", "material": r.setup.material,
+            "equation": "Eq 5-25 / 6-43 " + ("through the origin (b_jet = 0, no transition velocity)"
+                                              if u.through_origin else "with the fitted intercept"),
+            "parameters": params, "covariance": covariance,
             "validity": {"u_jet": {"min": float(jt["u_jet_m_s"].min()), "max": float(jt["u_jet_m_s"].max()),
                                    "unit": "m/s"},
                          "d_or": {"min": float(jt["d_or_mm"].min()), "max": float(jt["d_or_mm"].max()), "unit": "mm"}},
@@ -832,7 +913,11 @@ def kernels(r: JetResult) -> list[dict]:
             "notes": f"{u.line.method} of R_jet against X, n = {u.line.n}, exponents x = {u.x:g}, y = {u.y:g}; single "
                      f"jet, room temperature, steady state only" + ("" if tdh_ok else "; UNRELIABLE: freeboard close "
                                                                    "to or below the TDH (loss rate may exceed "
-                                                                   "attrition)")})
+                                                                   "attrition)")
+                     + ("; no transition velocity (b_jet = 0 by model selection)" if u.through_origin else "")}
+        if sel is not None:
+            entry["provenance"] = {"model_selection": sel.to_dict()}
+        out.append(entry)
     if np.isfinite(r.R_bb):
         u_sup = r.derived["u_sup_m_s"]
         u_mf = r.setup.u_mf_exp or r.derived["u_mf_theor_m_s"]
@@ -863,13 +948,16 @@ def _add_arguments(p):
     p.add_argument("--bb-source", choices=rj.BB_SOURCES, help="porous-base segments giving R_bb")
     p.add_argument("--exponents", help="'fit' (default) or x,y for the unification line, e.g. 2,1.7")
     p.add_argument("--weighting", choices=("gls", "ols"), help="fit weighting (default gls)")
+    p.add_argument("--model-selection", choices=("simplest", "full"),
+                   help="simplest (default): the simplest nested jet power law the data do not reject (no "
+                        "threshold b_jet, a common exponent); full: always the thesis's form")
 
 
 def _settings_from_args(args) -> dict:
     s = {}
     for a, k in (("basis", "bed_mass_basis"), ("threshold", "steady_threshold_percent"), ("count", "steady_count"),
                  ("steady_value", "steady_value"), ("bb_source", "bb_source"), ("exponents", "exponents"),
-                 ("weighting", "fit_weighting")):
+                 ("weighting", "fit_weighting"), ("model_selection", "model_selection")):
         v = getattr(args, a, None)
         if v is not None:
             s[k] = v
@@ -885,7 +973,7 @@ SETTING_MEANINGS = {
     "drift_limit_percent": "largest linear drift across a steady window before a later start is tried [%]",
     "bb_source": "porous-base segments whose steady windows give R_bb",
     "fit_weighting": "gls: known covariance of the R_jet values (shared R_bb); ols: plain least squares",
-    "exponents": "exponents of the unification line: fit (offset power law, rounded) or x,y",
+    "exponents": "exponents of the unification line: fit (the power law kept by the model selection, rounded) or x,y",
     "exponent_decimals": "decimals the fitted exponents are rounded to before the unification line",
     "tdh_margin": "freeboard/TDH below this is marginal (criterion a)",
     "jet_height_ratio_max": "largest h_jet/h_bed for criterion b",
@@ -894,6 +982,7 @@ SETTING_MEANINGS = {
     "reference_u_jet_m_s": "u_jet of the d_or series in the fits (default: the largest)",
     "reference_d_or_mm": "d_or of the u_jet series in the fits (default: the largest)",
     "sensitivity": "also re-reduce with e < 10/15/20 %, count 1/2 and both window starts (a table)",
+    **SELECTION_MEANINGS,
 }
 
 register(ExperimentKind(

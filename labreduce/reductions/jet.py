@@ -15,6 +15,8 @@ import pandas as pd
 from labreduce.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fit_line
 from labreduce.fits.powerlaw import fit_power_law_loglinear, fit_power_law_nls
+from labreduce.modelselect import (SELECTION_DEFAULTS, NestedComparison, SelectionPolicy,
+                                   jet_power_law_comparisons, selection_policy)
 from labreduce.physics import fluidisation as fl
 from labreduce.results import ReductionResult
 
@@ -31,7 +33,7 @@ DEFAULT_SETTINGS = {
     "window_from": "run_end",  # run_end: steady from the rate confirming the criterion; run_start: whole run
     "bb_source": "conditioning",  # steady porous-base segments after the first jet (else all) give R_bb
     "fit_weighting": "gls",  # gls: known covariance of the rates (shared R_bb); ols: plain least squares
-    "exponents": "fit",  # "fit" (offset power law, rounded) or "x,y" such as "2,1.7"
+    "exponents": "fit",  # "fit" (the kept power law, rounded) or "x,y" such as "2,1.7"
     "exponent_decimals": 1,  # rounding of fitted exponents before the unification line (thesis: 2, 1.7)
     "tdh_margin": 1.5,  # freeboard / TDH below this is "marginal" (E-CLC: 1.20)
     "jet_height_ratio_max": 0.5,  # h_jet / h_bed above this fails criterion (b)
@@ -40,6 +42,7 @@ DEFAULT_SETTINGS = {
     "reference_u_jet_m_s": None,  # u_jet of the d_or series (default: the largest u_jet)
     "reference_d_or_mm": None,  # d_or of the u_jet series (default: the largest d_or)
     "sensitivity": True,  # re-reduce under the other readings of the steady-state rule (a table)
+    **SELECTION_DEFAULTS,  # model_selection (simplest|full), selection_criterion (F|aicc), selection_alpha
 }
 
 
@@ -268,19 +271,36 @@ class OffsetPowerLawFit:
     r2: float
     aic: float
     notes: list = field(default_factory=list)
+    with_threshold: bool = True  # False: b fixed at 0 (the pure power law)
+    common: bool = False  # True: y tied to x (one common exponent)
+
+    @property
+    def model(self) -> str:
+        """Name of the fitted form, as the model-selection comparisons name it."""
+        return jet_model_name(self.with_threshold, self.common)
+
+    @property
+    def n_params(self) -> int:
+        return 4 - int(not self.with_threshold) - int(self.common)
 
     def predict(self, u, d):
         return self.A * (np.asarray(u, float) / self.u_ref) ** self.x * (np.asarray(d, float) / self.d_ref) ** self.y \
             - self.b
 
     def to_dict(self) -> dict:
-        return {"method": "nonlinear least squares with intercept (lmfit): R_jet = A (u/u_ref)^x (d/d_ref)^y - b",
-                "A_per_s": self.A, "b_per_s": self.b, "x": self.x, "y": self.y, "u_ref_m_s": self.u_ref,
+        method = ("nonlinear least squares with intercept (lmfit): R_jet = A (u/u_ref)^x (d/d_ref)^y - b"
+                  if self.with_threshold else "nonlinear least squares without threshold (lmfit): R_jet = A "
+                  "(u/u_ref)^x (d/d_ref)^y, b = 0")
+        if self.common:
+            method += ", with x = y (one common exponent)"
+        return {"method": method, "model": self.model, "with_threshold": self.with_threshold,
+                "common_exponent": self.common, "A_per_s": self.A, "b_per_s": self.b, "x": self.x, "y": self.y, "u_ref_m_s": self.u_ref,
                 "d_ref_m": self.d_ref, "stderr": self.stderr, "ci95": {k: list(v) for k, v in self.ci.items()},
                 "n": self.n, "dof": self.dof, "r2": self.r2, "aic": self.aic, "notes": self.notes}
 
     def report(self) -> str:
-        lines = [f"[[Fit: offset power law, lmfit]]  n = {self.n}, dof = {self.dof}, R² = {self.r2:.5f}"]
+        title = "offset power law" if (self.with_threshold and not self.common) else self.model
+        lines = [f"[[Fit: {title}, lmfit]]  n = {self.n}, dof = {self.dof}, R² = {self.r2:.5f}"]
         for k in ("A", "b", "x", "y"):
             lo, hi = self.ci[k]
             lines.append(f"    {k} = {getattr(self, k):.5g} ± {self.stderr[k]:.3g} (95 %: {lo:.5g} .. {hi:.5g})")
@@ -288,7 +308,7 @@ class OffsetPowerLawFit:
 
 
 def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=(2.0, 1.7),
-                         level: float = 0.95) -> OffsetPowerLawFit:
+                         level: float = 0.95, with_threshold: bool = True, common: bool = False) -> OffsetPowerLawFit:
     """Jet power law with the constant term of the unification line, fitted jointly (lmfit, Levenberg-Marquardt).
 
     Ṙ_jet = A (u_jet/u_ref)^x (d_or/d_ref)^y − b_jet, i.e. Eq 5-25 with the intercept of the fitted line (Table 6-4
@@ -299,6 +319,11 @@ def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=
     like ``curve_fit(absolute_sigma=True)``); intervals are then ±1.96 SE. Without it, ordinary least squares with
     lmfit's residual-scaled covariance and ±t·SE. The response is scaled by its median so that the parameters are
     of order one.
+
+    The simpler nested forms the model selection may keep (:func:`labreduce.modelselect.jet_power_law_comparisons`)
+    are the same fit with ``with_threshold=False`` (b fixed at 0: the pure power law, Eq 5-25 without intercept)
+    and/or ``common=True`` (y tied to x by an lmfit expression: Ṙ_jet = A (u d / (u_ref d_ref))^x − b); a fixed b
+    has standard error and interval 0, a tied y those of x. The defaults are the thesis's full form.
     """
     import lmfit
     from scipy import stats
@@ -306,10 +331,15 @@ def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=
     from labreduce.fits.powerlaw import check_identifiable
 
     R = np.asarray(R, float)
-    if len(R) < 5:
-        raise InputError(f"offset power law: {len(R)} condition(s) for 4 parameters", expected="at least 5 jet "
+    k = 4 - int(not with_threshold) - int(common)
+    what = jet_model_name(with_threshold, common) if (common or not with_threshold) else "offset power law"
+    if len(R) < k + 1:
+        raise InputError(f"{what}: {len(R)} condition(s) for {k} parameters", expected=f"at least {k + 1} jet "
                          "conditions")
-    check_identifiable({"u_jet": np.asarray(u, float), "d_or": np.asarray(d, float)}, "offset power law")
+    if common:
+        check_identifiable({"u_jet·d_or": np.asarray(u, float) * np.asarray(d, float)}, what)
+    else:
+        check_identifiable({"u_jet": np.asarray(u, float), "d_or": np.asarray(d, float)}, what)
     u = np.asarray(u, float) / u_ref
     d = np.asarray(d, float) / d_ref
     s = float(np.median(np.abs(R))) or 1.0
@@ -319,9 +349,12 @@ def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=
         Linv = np.linalg.inv(np.linalg.cholesky(np.asarray(sigma, float) / s ** 2))
     p = lmfit.Parameters()
     p.add("A", value=float(np.max(y)) * 1.1, min=0)
-    p.add("b", value=0.05 * float(np.max(y)))
-    p.add("x", value=start[0])
-    p.add("y", value=start[1])
+    p.add("b", value=0.05 * float(np.max(y)) if with_threshold else 0.0, vary=with_threshold)
+    p.add("x", value=0.5 * (start[0] + start[1]) if common else start[0])
+    if common:
+        p.add("y", expr="x")
+    else:
+        p.add("y", value=start[1])
 
     def resid(par):
         pred = par["A"].value * u ** par["x"].value * d ** par["y"].value - par["b"].value
@@ -329,19 +362,30 @@ def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=
         return Linv @ r if Linv is not None else r
 
     out = lmfit.minimize(resid, p, method="leastsq", scale_covar=Linv is None)
-    dof = len(R) - 4
+    dof = len(R) - k
     t = stats.norm.ppf(0.5 + level / 2) if Linv is not None else stats.t.ppf(0.5 + level / 2, max(dof, 1))
     notes = []
     scale = {"A": s, "b": s, "x": 1.0, "y": 1.0}
     vals = {k: float(out.params[k].value) * scale[k] for k in scale}
     se = {k: (float(out.params[k].stderr) * scale[k] if out.params[k].stderr is not None else float("nan"))
           for k in scale}
+    if not with_threshold:
+        se["b"] = 0.0  # fixed, not estimated
+    if common and out.covar is not None:
+        se["y"] = se["x"]
     if out.covar is None:
         notes.append("covariance could not be estimated; uncertainties are NaN")
         cov = None
     else:
-        sv = np.array([scale[k] for k in out.var_names])
-        cov = np.asarray(out.covar) * np.outer(sv, sv)
+        # (A, b, x, y) in SI: a fixed b has zero rows, a tied y the rows of x
+        names = list(out.var_names)
+        src = {"A": "A", "b": "b", "x": "x", "y": "x" if common else "y"}
+        C = np.asarray(out.covar)
+        cov = np.zeros((4, 4))
+        for i, a in enumerate(scale):
+            for j, b_ in enumerate(scale):
+                if src[a] in names and src[b_] in names:
+                    cov[i, j] = C[names.index(src[a]), names.index(src[b_])] * scale[a] * scale[b_]
     pred = vals["A"] * u ** vals["x"] * d ** vals["y"] - vals["b"]
     ss_res = float(np.sum((R - pred) ** 2))
     ss_tot = float(np.sum((R - R.mean()) ** 2))
@@ -351,7 +395,16 @@ def fit_offset_power_law(R, u, d, u_ref: float, d_ref: float, sigma=None, start=
     return OffsetPowerLawFit(A=vals["A"], b=vals["b"], x=vals["x"], y=vals["y"], stderr=se,
                              ci={k: (vals[k] - t * se[k], vals[k] + t * se[k]) for k in scale}, covariance=cov,
                              u_ref=u_ref, d_ref=d_ref, n=len(R), dof=dof,
-                             r2=1 - ss_res / ss_tot if ss_tot > 0 else float("nan"), aic=float(out.aic), notes=notes)
+                             r2=1 - ss_res / ss_tot if ss_tot > 0 else float("nan"), aic=float(out.aic), notes=notes,
+                             with_threshold=bool(with_threshold), common=bool(common))
+
+
+def jet_model_name(with_threshold: bool, common: bool) -> str:
+    """Name of a jet power-law form: the threshold family and the exponents, as the comparisons name them."""
+    from labreduce.modelselect import THRESHOLD_NAMES, common_exponent_names
+
+    return (f"{THRESHOLD_NAMES[int(bool(with_threshold))]}, "
+            f"{common_exponent_names(('u_jet', 'd_or'))[0 if common else 1]}")
 
 
 def unification_group(alpha_H_Kc2: float, rho_p: float, u_jet, d_or, x: float, y: float, n_or: int = 1):
@@ -379,7 +432,12 @@ class UnificationFit:
 
     @property
     def b_jet(self) -> float:
-        return -self.line.intercept
+        return 0.0 - self.line.intercept  # 0.0, not -0.0, through the origin
+
+    @property
+    def through_origin(self) -> bool:
+        """True when b_jet was not fitted (the model selection kept the line through the origin)."""
+        return self.line.through_origin
 
     @property
     def X0(self) -> float:
@@ -428,9 +486,14 @@ def jet_rate_covariance(R_tot_se, R_bb_se: float) -> np.ndarray:
     return np.diag(se ** 2) + float(R_bb_se) ** 2
 
 
-def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fit") -> LineFit:
+def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fit",
+                 through_origin: bool = False) -> LineFit:
     """Generalised least squares line with a known error covariance ``sigma`` (absolute: the parameter covariance
-    is (XᵀΣ⁻¹X)⁻¹, not rescaled by the residuals; intervals ±z·SE). Returns a :class:`LineFit`."""
+    is (XᵀΣ⁻¹X)⁻¹, not rescaled by the residuals; intervals ±z·SE). Returns a :class:`LineFit`.
+
+    With ``through_origin`` the line y = slope·x (intercept fixed at 0, its error and interval 0, covariance
+    [[0, 0], [0, var_slope]], ``method`` ending "through the origin"), as :func:`labreduce.fits.linear.fit_line`.
+    """
     import statsmodels.api as sm
     from scipy import stats
 
@@ -441,7 +504,7 @@ def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fi
                          expected="at least 3 points")
     if np.ptp(x) <= 0:
         raise InputError(f"{what}: all points share one abscissa value", expected="distinct x values")
-    X = sm.add_constant(x, has_constant="add")
+    X = x[:, None] if through_origin else sm.add_constant(x, has_constant="add")
     res = sm.GLS(y, X, sigma=np.asarray(sigma, float)).fit()
     cov = np.asarray(res.normalized_cov_params)
     se = np.sqrt(np.diag(cov))
@@ -450,6 +513,15 @@ def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fi
     Sinv = np.linalg.inv(np.asarray(sigma, float))
     chi2 = float(resid @ Sinv @ resid)
     ss_tot = float(np.sum((y - y.mean()) ** 2))
+    if through_origin:
+        c, s1 = float(res.params[0]), float(se[0])
+        fit = LineFit(slope=c, intercept=0.0, slope_se=s1, intercept_se=0.0, slope_ci=(c - z * s1, c + z * s1),
+                      intercept_ci=(0.0, 0.0), covariance=np.array([[0.0, 0.0], [0.0, float(cov[0, 0])]]),
+                      r2=1 - float(np.sum(resid ** 2)) / ss_tot if ss_tot > 0 else float("nan"), n=len(x),
+                      dof=len(x) - 1, sigma=float(np.sqrt(chi2 / max(len(x) - 1, 1))), x=x, y=y, residuals=resid,
+                      weighted=True, method="GLS (known covariance) through the origin")
+        fit.notes.append(f"chi-square/dof = {chi2 / max(len(x) - 1, 1):.3g}")
+        return fit
     fit = LineFit(slope=float(res.params[1]), intercept=float(res.params[0]), slope_se=float(se[1]),
                   intercept_se=float(se[0]), slope_ci=(float(res.params[1] - z * se[1]), float(res.params[1] + z * se[1])),
                   intercept_ci=(float(res.params[0] - z * se[0]), float(res.params[0] + z * se[0])), covariance=cov,
@@ -462,18 +534,111 @@ def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fi
 
 
 def fit_unification(R_jet, u_jet, d_or, alpha_H_Kc2: float, rho_p: float, x: float, y: float, n_or: int = 1,
-                    sigma=None) -> UnificationFit:
+                    sigma=None, through_origin: bool = False) -> UnificationFit:
     """Straight line of Ṙ_jet against X = αH/K_c² n_or ρ_p u_jet^x d_or^y: slope c_jet, intercept −b_jet.
 
     With ``sigma`` (covariance of the rates) a GLS fit with known errors (:func:`fit_line_gls`); without, OLS
-    (:func:`labreduce.fits.linear.fit_line`), as the thesis's plain straight line.
+    (:func:`labreduce.fits.linear.fit_line`), as the thesis's plain straight line. ``through_origin``: Ṙ_jet =
+    c_jet X (b_jet = 0, no transition velocity), the line the model selection keeps when the data do not support
+    a threshold term.
     """
     X = unification_group(alpha_H_Kc2, rho_p, u_jet, d_or, x, y, n_or)
     if sigma is None:
-        line = fit_line(X, R_jet, what="unification line R_jet against X")
+        line = fit_line(X, R_jet, what="unification line R_jet against X", through_origin=through_origin)
     else:
-        line = fit_line_gls(X, R_jet, sigma, what="unification line R_jet against X")
+        line = fit_line_gls(X, R_jet, sigma, what="unification line R_jet against X", through_origin=through_origin)
     return UnificationFit(line, float(x), float(y), float(alpha_H_Kc2), float(rho_p), int(n_or))
+
+
+@dataclass
+class JetModelSelection:
+    """Which jet power law the reduction uses (issue 8: the simplest nested model the data do not reject).
+
+    Two questions, asked one after the other by :func:`labreduce.modelselect.jet_power_law_comparisons` with one
+    residual definition (weighted NLS on the original scale): the threshold term b (Ṙ_jet = A u^x d^y − b against
+    b = 0), then a common exponent (x = y) within the family kept. ``with_threshold`` and ``common`` are the form
+    used: that of the comparisons under ``policy.mode`` "simplest", the thesis's full form (threshold, separate
+    exponents) under "full" (and wherever a question cannot be decided).
+    """
+
+    threshold: object  # NestedComparison, or the message saying why it could not be decided
+    common_exponent: object
+    family: str  # the threshold family the common-exponent question was asked in
+    policy: SelectionPolicy
+    with_threshold: bool = True
+    common: bool = False
+
+    @property
+    def used(self) -> str:
+        return jet_model_name(self.with_threshold, self.common)
+
+    @property
+    def is_full(self) -> bool:
+        return self.with_threshold and not self.common
+
+    def to_dict(self) -> dict:
+        def one(c, used):
+            return {**c.to_dict(), "used": used} if isinstance(c, NestedComparison) else {"undecided": c,
+                                                                                            "used": used}
+        from labreduce.modelselect import THRESHOLD_NAMES, common_exponent_names
+
+        ce_names = common_exponent_names(("u_jet", "d_or"))
+        return {"threshold": one(self.threshold, THRESHOLD_NAMES[int(self.with_threshold)]),
+                "common_exponent": {**one(self.common_exponent, ce_names[0 if self.common else 1]),
+                                    "family": self.family},
+                "used": self.used, "policy": self.policy.mode, "criterion": self.policy.criterion,
+                "alpha": self.policy.alpha}
+
+    def sentences(self) -> list[str]:
+        """The comparisons and the form used, in an analyst's words."""
+        out = []
+        t = self.threshold
+        if isinstance(t, NestedComparison):
+            if t.keeps_simple:
+                out.append(f"b_jet = 0: the data do not support a threshold term ({_stat_text(t)})"
+                           + ("; no transition velocity" if not self.with_threshold else ""))
+            else:
+                out.append(f"b_jet ≠ 0: the data support a threshold term ({_stat_text(t)})")
+        else:
+            out.append(f"Threshold term b_jet: not decided ({t}); the thesis's form with b_jet is used")
+        c = self.common_exponent
+        within = f"within the {self.family}"
+        if isinstance(c, NestedComparison):
+            if not np.isfinite(c.p_value) and c.keeps_simple:
+                out.append(f"x = y ({within}): {c.reason}")
+            elif c.keeps_simple:
+                out.append(f"x = y: the data do not tell the velocity and orifice exponents apart ({within}; "
+                           f"{_stat_text(c)})")
+            else:
+                out.append(f"x ≠ y: the data tell the velocity and orifice exponents apart ({within}; "
+                           f"{_stat_text(c)})")
+        else:
+            out.append(f"Common exponent: not decided ({c}); separate exponents are used")
+        if self.policy.mode == "full":
+            out.append("model_selection = full: the kernel uses the thesis's full form (threshold term b_jet, "
+                       "separate exponents x, y) whatever the comparisons say")
+        else:
+            out.append(f"The kernel uses the {self.used}" + ("" if self.with_threshold else
+                                                             " (b_jet = 0, no transition velocity)")
+                       + "; model_selection = full gives the thesis's full form")
+        return out
+
+
+def _stat_text(c: NestedComparison) -> str:
+    """F, p and AICc of a comparison and the decision rule, e.g. "F = 0.54, p = 0.47 ≥ 0.05"."""
+    a0, a1 = (f"{v:.1f}" if np.isfinite(v) else "∞" for v in (c.aicc_simple, c.aicc_full))
+    if c.criterion == "F":
+        return f"F = {c.F:.3g}, p = {c.p_value:.3g} {'<' if c.p_value < c.alpha else '≥'} {c.alpha:g}; AICc {a0} vs {a1}"
+    return f"AICc {a0} vs {a1} (the fuller model needs it lower by more than 2); F = {c.F:.3g}, p = {c.p_value:.3g}"
+
+
+def select_jet_model(comparisons: dict, policy: SelectionPolicy) -> JetModelSelection:
+    """The jet power-law form to use from :func:`labreduce.modelselect.jet_power_law_comparisons` and the policy:
+    a simpler form only where its comparison kept it and the policy allows it (``policy.choose``)."""
+    thr, ce = comparisons.get("threshold"), comparisons.get("common_exponent")
+    with_threshold = not (isinstance(thr, NestedComparison) and policy.choose(thr))
+    common = isinstance(ce, NestedComparison) and policy.choose(ce)
+    return JetModelSelection(thr, ce, comparisons.get("common_exponent_family", ""), policy, with_threshold, common)
 
 
 def jet_power_law_fits(table: pd.DataFrame, u_ref: float, d_ref: float, flags: list[Flag], sigma=None) -> dict:
@@ -707,9 +872,17 @@ def _segments(cond_keys: list[tuple]) -> list[int]:
 
 
 def reduce_jet_tables(weighings: pd.DataFrame, setup: Setup, settings: dict, files=(), flags=(),
-                      curve: pd.DataFrame | None = None) -> JetResult:
-    """Reduce validated weighings (SI columns t_s, filter_kg, replaced, phase, u_jet, d_or, timestamp, _row)."""
+                      curve: pd.DataFrame | None = None, intercept: bool | None = None) -> JetResult:
+    """Reduce validated weighings (SI columns t_s, filter_kg, replaced, phase, u_jet, d_or, timestamp, _row).
+
+    The jet power law and the unification line follow the model selection (settings ``model_selection``,
+    ``selection_criterion``, ``selection_alpha``; :func:`select_jet_model`): the unification exponents come from
+    the power law kept (with a common exponent x = y), and the line has an intercept −b_jet only when the
+    threshold term is kept (else Ṙ_jet = c_jet X, no transition velocity). ``intercept`` (True/False) overrides
+    the latter; :func:`steady_state_sensitivity` uses it to keep its rows comparable with the main result.
+    """
     st = {**DEFAULT_SETTINGS, **(settings or {})}
+    policy = selection_policy(st)
     flags = list(flags)
     if st["bed_mass_basis"] not in BED_MASS_BASES:
         raise InputError("unknown bed_mass_basis", field="bed_mass_basis", expected=" or ".join(BED_MASS_BASES),
@@ -841,12 +1014,18 @@ def reduce_jet_tables(weighings: pd.DataFrame, setup: Setup, settings: dict, fil
                                   "one rate): fits fall back to ordinary least squares", level="warning"))
         fits = jet_power_law_fits(good, u_ref, d_ref, flags, sigma=sigma)
         fits["u_ref"], fits["d_ref"] = u_ref, d_ref
-        from labreduce.modelselect import jet_power_law_comparisons
-
-        # the simpler nested alternatives the data may not reject: no threshold term, one common exponent
+        # the simpler nested alternatives the data may not reject: no threshold term, then one common exponent
         fits["model_selection"] = jet_power_law_comparisons(
-            good, None if sigma is None else np.sqrt(np.diag(sigma)), u_ref, d_ref)
+            good, None if sigma is None else np.sqrt(np.diag(sigma)), u_ref, d_ref, policy=policy)
+        sel = select_jet_model(fits["model_selection"], policy)
+        fits["selection"] = sel
+        fits["kept"] = _kept_power_law(good, u_ref, d_ref, sigma, sel, fits, flags)
+        if not sel.is_full:
+            flags.append(Flag("model_selection", "jet power law", "; ".join(sel.sentences()[:2]) + f": the "
+                              f"{sel.used} is used (model_selection=full gives the thesis's full form)",
+                              level="info"))
         x, y = _unification_exponents(st, fits, flags)
+        through_origin = (not sel.with_threshold) if intercept is None else not intercept
         if x is not None:
             if setup.alpha_H_Kc2 is None:
                 flags.append(Flag("not_fitted", "unification", "αH/K_c² of the material is not given (sheet "
@@ -854,7 +1033,7 @@ def reduce_jet_tables(weighings: pd.DataFrame, setup: Setup, settings: dict, fil
             else:
                 try:
                     uni = fit_unification(good["R_jet_per_s"], good["u_jet_m_s"], good["d_or_m"], setup.alpha_H_Kc2,
-                                          setup.rho_p, x, y, setup.n_or, sigma=sigma)
+                                          setup.rho_p, x, y, setup.n_or, sigma=sigma, through_origin=through_origin)
                 except InputError as e:
                     flags.append(Flag("not_fitted", "unification", e.message, level="warning"))
     # design
@@ -870,7 +1049,8 @@ def reduce_jet_tables(weighings: pd.DataFrame, setup: Setup, settings: dict, fil
             flags.append(Flag("fluidisation_curve", "fluidisation_curve", str(e), level="warning"))
     sens = None
     if st["sensitivity"]:
-        sens = steady_state_sensitivity(weighings, setup, st, exponents=(uni.x, uni.y) if uni is not None else None)
+        sens = steady_state_sensitivity(weighings, setup, st, exponents=(uni.x, uni.y) if uni is not None else None,
+                                        intercept=None if uni is None else not uni.through_origin)
     return JetResult(kind="jet", files=list(files), flags=flags, settings=st, setup=setup, intervals=iv,
                      segments=segs, R_bb=R_bb, R_bb_se=R_bb_se, R_bb_n=n_bb, jet_table=jt, fits=fits,
                      unification=uni, conditions=ct, checks=checks, derived=derived, curve=crv, curve_data=curve,
@@ -881,13 +1061,17 @@ SENSITIVITY_GRID = [(thr, cnt, wf) for thr in (10.0, 15.0, 20.0) for cnt in (1, 
 
 
 def steady_state_sensitivity(weighings: pd.DataFrame, setup: Setup, settings: dict,
-                             exponents: tuple[float, float] | None = None) -> pd.DataFrame:
+                             exponents: tuple[float, float] | None = None,
+                             intercept: bool | None = None) -> pd.DataFrame:
     """R_bb, c_jet, b_jet, the fitted x, y and u_jet,0 under the other readings of the steady-state rule.
 
     The thesis calls its 15 % "arbitrary", and "two consecutive values" may mean two e values or two rates
     (spec §4.2). Each row re-reduces the weighings with one (threshold, count, window_from); everything else is as
-    in ``settings``, except that the unification line keeps ``exponents`` (those of the main result) so that c_jet
-    stays comparable; ``x_fit``, ``y_fit`` are the unrounded offset-power-law exponents of each reading.
+    in ``settings`` (the model-selection policy included), except that the unification line keeps ``exponents``
+    and ``intercept`` (those of the main result: with or without b_jet, as its model selection chose) so that
+    c_jet stays comparable; ``x_fit``, ``y_fit`` are the unrounded offset-power-law (full-form) exponents of each
+    reading, and ``threshold_p``, ``threshold_kept`` what each reading's own threshold comparison says (p of the
+    test of b = 0 and whether the data keep b), to show whether the selection itself depends on the reading.
     """
     rows = []
     for thr, cnt, wf in SENSITIVITY_GRID:
@@ -895,18 +1079,36 @@ def steady_state_sensitivity(weighings: pd.DataFrame, setup: Setup, settings: di
               "sensitivity": False}
         if exponents is not None:
             st["exponents"] = list(exponents)
-        r = reduce_jet_tables(weighings, setup, st)
+        r = reduce_jet_tables(weighings, setup, st, intercept=intercept)
         u = r.unification
         off = r.fits.get("offset_nls")
         ok = r.segments["steady"]
+        tc = (r.fits.get("model_selection") or {}).get("threshold")
         row = {"threshold_percent": thr, "count": cnt, "window_from": wf, "steady_segments": int(ok.sum()),
                "segments": len(ok), "R_bb_per_s": r.R_bb, "c_jet": u.c_jet if u else np.nan,
                "b_jet_per_s": u.b_jet if u else np.nan, "x_fit": off.x if off else np.nan,
-               "y_fit": off.y if off else np.nan, "u_jet0_m_s": np.nan}
+               "y_fit": off.y if off else np.nan, "u_jet0_m_s": np.nan,
+               "threshold_p": tc.p_value if isinstance(tc, NestedComparison) else np.nan,
+               "threshold_kept": (not tc.keeps_simple) if isinstance(tc, NestedComparison) else None}
         if u is not None and len(r.jet_table):
             row["u_jet0_m_s"] = u.u_jet0(float(r.jet_table["d_or_m"].max()))[0]
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _kept_power_law(good: pd.DataFrame, u_ref: float, d_ref: float, sigma, sel: JetModelSelection, fits: dict,
+                    flags: list[Flag]):
+    """The power law of the form the selection keeps, fitted as the full one (:func:`fit_offset_power_law`, the
+    same GLS weighting): the full fit itself when the full form is kept; None when it cannot be fitted (flagged)."""
+    if sel.is_full:
+        return fits.get("offset_nls")
+    try:
+        return fit_offset_power_law(good["R_jet_per_s"].to_numpy(float), good["u_jet_m_s"].to_numpy(float),
+                                    good["d_or_m"].to_numpy(float), u_ref, d_ref, sigma=sigma,
+                                    with_threshold=sel.with_threshold, common=sel.common)
+    except InputError as e:
+        flags.append(Flag("not_fitted", sel.used, e.message, level="warning"))
+        return None
 
 
 def _cond_text(rec) -> str:
@@ -918,8 +1120,10 @@ def _cond_text(rec) -> str:
 def _unification_exponents(st: dict, fits: dict, flags: list[Flag]):
     e = st["exponents"]
     if isinstance(e, str) and e.strip().lower() == "fit":
-        f = fits.get("offset_nls")
-        src = "offset power law"
+        f = fits.get("kept", fits.get("offset_nls"))
+        src = f.model if f is not None else "offset power law"
+        if f is not None and f.with_threshold and not f.common:
+            src = "offset power law"
         if f is None or not np.isfinite(f.x):
             f2 = fits.get("loglinear")
             if f2 is None:
