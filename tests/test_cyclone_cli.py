@@ -46,8 +46,28 @@ def test_json_has_the_documented_shape(camp, capsys):
     k = doc["kernel"]
     for key in ("c_cyc", "b_cyc", "c_cyc_se", "b_cyc_se"):
         assert isinstance(k[key], float)
-    assert "377.5|0.1" in k["u_cyc0_m_s"] and "196|0.1" in k["u_cyc0_m_s"]
+    # the example's data do not support the intercept: the line through the origin, no transition velocity
+    assert k["through_origin"] and k["b_cyc"] == 0.0 and k["u_cyc0_m_s"] is None
+    assert k["transition_velocity"].startswith("none")
+    assert doc["model_selection"]["unification_intercept"]["used"] == "line through the origin"
+    for key in ("c_cyc", "b_cyc", "c_cyc_se", "b_cyc_se", "c_cyc_ci95", "b_cyc_ci95"):
+        assert key in k["full_model"]
+    fm = k["full_model"]
+    assert "377.5|0.1" in fm["u_cyc0_m_s"] and "196|0.1" in fm["u_cyc0_m_s"]
     # u_cyc0 is the zero of the fitted line (Eq 4-4 with +1/3)
+    u0 = fm["u_cyc0_m_s"]["377.5|0.1"]
+    X0 = 2.69e-5 * u0 ** 3 / (377.5e-6 * 0.1 ** 0.2)
+    assert fm["c_cyc"] * X0 - fm["b_cyc"] == pytest.approx(0, abs=1e-12)
+
+
+def test_model_selection_full_flag_gives_the_line_with_intercept(camp, capsys):
+    assert main(["reduce", "cyclone", str(camp), "--json"]) == 0
+    fm = json.loads(capsys.readouterr().out)["kernel"]["full_model"]
+    assert main(["reduce", "cyclone", str(camp), "--json", "--model-selection", "full"]) == 0
+    k = json.loads(capsys.readouterr().out)["kernel"]
+    assert not k["through_origin"] and k["model_selection"]["policy"] == "full"
+    assert (k["c_cyc"], k["b_cyc"], k["b_cyc_ci95"]) == (fm["c_cyc"], fm["b_cyc"], fm["b_cyc_ci95"])
+    assert k["u_cyc0_m_s"] == fm["u_cyc0_m_s"]
     u0 = k["u_cyc0_m_s"]["377.5|0.1"]
     X0 = 2.69e-5 * u0 ** 3 / (377.5e-6 * 0.1 ** 0.2)
     assert k["c_cyc"] * X0 - k["b_cyc"] == pytest.approx(0, abs=1e-12)

@@ -25,6 +25,11 @@ def example():
 
 
 @pytest.fixture(scope="module")
+def example_full():
+    return reduce(ROOT / "raw_data" / "cyclone", model_selection="full")
+
+
+@pytest.fixture(scope="module")
 def power_campaign(tmp_path_factory):
     d = tmp_path_factory.mktemp("cyc_power")
     write_synthetic_campaign(d, fmt="csv", seed=11, model="power")
@@ -32,12 +37,40 @@ def power_campaign(tmp_path_factory):
 
 
 def test_example_campaign_recovers_c_and_b(example):
-    k = example.to_json()["kernel"]
+    # the round trip of the generating line is asserted on the full fit (the line with intercept), which the
+    # reduction keeps next to the line it uses
+    k = example.to_json()["kernel"]["full_model"]
     assert k["c_cyc_ci95"][0] <= C_CYC <= k["c_cyc_ci95"][1]
     assert k["b_cyc_ci95"][0] <= B_CYC <= k["b_cyc_ci95"][1]
     # the interval is informative: c_cyc known to better than ±15 %
     assert (k["c_cyc_ci95"][1] - k["c_cyc_ci95"][0]) / 2 < 0.15 * C_CYC
     assert k["n"] == 16  # 20 tests of Table 4-1 minus the four at 12 m/s
+
+
+def test_example_campaign_switches_to_the_line_through_the_origin(example):
+    # b_cyc = 4.95e-5 is within the noise of the example: the F-test does not reject b_cyc = 0 (p ≈ 0.47), so
+    # under the default policy the kernel is the line through the origin
+    k = example.to_json()["kernel"]
+    ms = k["model_selection"]
+    assert ms["policy"] == "simplest" and ms["used"] == "line through the origin"
+    assert ms["p_value"] == pytest.approx(0.474, abs=0.005) and ms["F"] == pytest.approx(0.541, abs=0.005)
+    assert k["through_origin"] and k["b_cyc"] == 0.0 and k["u_cyc0_m_s"] is None
+    assert k["n"] == 16 and k["full_model"]["used"] is False
+    # the slope through the origin lies inside the full fit's interval
+    assert k["full_model"]["c_cyc_ci95"][0] <= k["c_cyc"] <= k["full_model"]["c_cyc_ci95"][1]
+
+
+def test_model_selection_full_gives_the_full_fit_exactly(example, example_full):
+    full, used = example.unification.full, example_full.unification
+    assert not used.through_origin and used.full is None
+    assert (used.c_cyc, used.b_cyc, used.c_cyc_se, used.b_cyc_se) == (full.c_cyc, full.b_cyc, full.c_cyc_se,
+                                                                      full.b_cyc_se)
+    np.testing.assert_array_equal(used.covariance, full.covariance)
+    k = example_full.to_json()["kernel"]
+    assert k["model_selection"]["policy"] == "full" and k["model_selection"]["used"] == "line with intercept"
+    assert k["model_selection"]["kept"] == "line through the origin"  # the comparison is still reported
+    assert k["c_cyc_ci95"][0] <= C_CYC <= k["c_cyc_ci95"][1]
+    assert k["b_cyc_ci95"][0] <= B_CYC <= k["b_cyc_ci95"][1]
 
 
 def test_example_campaign_is_what_the_script_generates(example, tmp_path):
@@ -148,21 +181,31 @@ def test_generator_is_byte_reproducible(tmp_path):
         assert sha256(f) == sha256(ROOT / "raw_data" / "cyclone" / f.name), f.name
 
 
-def test_kernel_entry_loads_and_evaluates_like_the_fit(example):
+@pytest.mark.parametrize("policy", ["simplest", "full"])
+def test_kernel_entry_loads_and_evaluates_like_the_fit(example, example_full, policy):
     from labreduce.experiments import get
     from labreduce.kernels.evaluate import evaluate, threshold
     from labreduce.kernels.export import kernels_from_results
 
-    ks = kernels_from_results([(get("cyclone"), example)])
+    res = example if policy == "simplest" else example_full
+    ks = kernels_from_results([(get("cyclone"), res)])
     assert "skipped" not in ks.provenance
     k = ks.find("cyclone")
-    uni = example.unification
+    uni = res.unification
     R = evaluate(k, u_cyc_in=20.0, d_p=377.5e-6, mu=0.1)
     assert R == pytest.approx(uni.c_cyc * 2.69e-5 * 20.0 ** 3 / (377.5e-6 * 0.1 ** 0.2) - uni.b_cyc, rel=1e-9)
-    u0 = example.to_json()["kernel"]["u_cyc0_m_s"]["377.5|0.1"]
-    assert threshold(k, d_p=377.5e-6, mu=0.1) == pytest.approx(u0, rel=1e-9)
-    rows = {r["quantity"]: r for r in example.summary_rows()}
-    assert rows["c_cyc"]["ci95_lo"] <= C_CYC <= rows["c_cyc"]["ci95_hi"]
+    assert k.provenance["model_selection"]["policy"] == policy
+    rows = {r["quantity"]: r for r in res.summary_rows()}
+    assert rows["c_cyc"]["value"] == k.params_si["c_cyc"]
+    if policy == "full":
+        u0 = res.to_json()["kernel"]["u_cyc0_m_s"]["377.5|0.1"]
+        assert threshold(k, d_p=377.5e-6, mu=0.1) == pytest.approx(u0, rel=1e-9)
+        assert rows["c_cyc"]["ci95_lo"] <= C_CYC <= rows["c_cyc"]["ci95_hi"]
+    else:
+        # b_cyc = 0: the kernel library's threshold is 0 (attrition at any velocity); the reduction reports none
+        assert k.params_si["b_cyc"] == 0.0 and threshold(k, d_p=377.5e-6, mu=0.1) == 0.0
+        assert res.to_json()["kernel"]["u_cyc0_m_s"] is None
+        assert not any(q.startswith("u_cyc0") for q in rows)
 
 
 def test_extension_test_after_wall_cleaning_gives_parallel_lines(example):

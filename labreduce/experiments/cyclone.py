@@ -15,6 +15,7 @@ import pandas as pd
 
 from labreduce.errors import Flag, InputError
 from labreduce.experiments import ExperimentKind, register
+from labreduce.modelselect import POLICIES, SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, row_error, find_workbooks
 from labreduce.reductions.breakage import cutoff_sieve, fragmentation_threshold, representative_size
 from labreduce.reductions.cyclone import (LUMP_EXPONENTS, THESIS_EXPONENTS, CycloneResult, chaining_differences,
@@ -35,6 +36,7 @@ DEFAULT_SETTINGS = {
     "power_law_method": "joint",  # which exponents `power_law` reports: joint | one_variable
     "min_passes": 3,  # passes left after exclusions for a test to enter the fits
     "velocity_rtol": 0.05,  # given and computed velocity / loading may differ by this before a warning
+    **SELECTION_DEFAULTS,  # issue 8: the unification line through the origin unless the data reject it
 }
 
 SETTING_MEANINGS = {
@@ -45,10 +47,12 @@ SETTING_MEANINGS = {
     "power_law_method": "which power-law exponents are reported as the result (joint or one_variable)",
     "min_passes": "passes remaining after exclusions for a test to enter the fits",
     "velocity_rtol": "relative difference between a given and a computed velocity/loading before a warning",
+    **SELECTION_MEANINGS,
 }
 
 _SETTING_TYPES = {"balance_resolution_g": float, "chain_tolerance_g": float, "breakability_m2_J": float,
-                  "representative_size": str, "power_law_method": str, "min_passes": int, "velocity_rtol": float}
+                  "representative_size": str, "power_law_method": str, "min_passes": int, "velocity_rtol": float,
+                  "model_selection": str, "selection_criterion": str, "selection_alpha": float}
 
 INSTRUCTIONS = """
 Cyclone multi-pass attrition tests (thesis Chapter 4). One row per test in sheet 'conditions', one row per pass in
@@ -62,7 +66,9 @@ solids_loading may be blank: it is then solids_rate_g_s / (rho_gas * gas_flow_m3
 P_Pa (default 20 C, 101325 Pa). cutoff_um may be blank: two sieves below feed_lo_um (ISO 565 R20 and R40/3).
 Sheet 'cyclone' (optional): the geometry, default thesis Table 6-4. Sheet 'settings' (optional; setting, value):
 balance_resolution_g (1e-4), chain_tolerance_g (10 x resolution), breakability_m2_J (2.69e-5), representative_size
-(arithmetic|geometric), power_law_method (joint|one_variable), min_passes (3).
+(arithmetic|geometric), power_law_method (joint|one_variable), min_passes (3), model_selection (simplest: the
+unification line through the origin unless the data reject it | full: always the line with intercept b_cyc),
+selection_criterion (F|aicc), selection_alpha (0.05).
 Sheet 'schumann' (optional): cumulative undersize of debris or product against size, per series, for the Schumann
 plot of cyclone debris against single-particle debris.
 Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce reduce cyclone PATH
@@ -171,6 +177,8 @@ def _book_settings(book, settings: dict, flags: list[Flag]) -> dict:
     for k in ("balance_resolution_g", "breakability_m2_J"):
         if not st[k] > 0:
             raise InputError("bad setting value", field=k, expected="a positive number", got=st[k])
+    pol = selection_policy(st)  # InputError naming model_selection / selection_criterion / selection_alpha
+    st.update(model_selection=pol.mode, selection_criterion=pol.criterion, selection_alpha=pol.alpha)
     if st["chain_tolerance_g"] is None:
         st["chain_tolerance_g"] = 10 * st["balance_resolution_g"]
     if st["chain_tolerance_g"] < st["balance_resolution_g"]:
@@ -409,7 +417,8 @@ def reduce(path: Path, **settings) -> CycloneResult:
         sts.append(st)
     st = sts[0]
     for other in sts[1:]:
-        for k in ("breakability_m2_J", "representative_size", "power_law_method"):
+        for k in ("breakability_m2_J", "representative_size", "power_law_method", "model_selection",
+                  "selection_criterion", "selection_alpha"):
             if other[k] != st[k]:
                 flags.append(Flag("settings", k, f"workbooks disagree on {k} ({st[k]} and {other[k]}); the first "
                                   "workbook's value is used for the pooled fits"))
@@ -427,7 +436,7 @@ def reduce(path: Path, **settings) -> CycloneResult:
             flags.append(Flag("excluded", f"test {r.test_id}", f"left out of the power laws and the unification "
                               f"line: fewer than {st['min_passes']} passes above the balance resolution",
                               level="info"))
-    one, joint, uni = fit_across_conditions(summary, st["breakability_m2_J"], flags)
+    one, joint, uni = fit_across_conditions(summary, st["breakability_m2_J"], flags, selection_policy(st))
     sch_df = pd.concat(sch, ignore_index=True) if sch else None
     result = CycloneResult(kind="cyclone", files=sorted(set(Path(x) for x in raw_files)), flags=flags,
                            settings={k: st[k] for k in DEFAULT_SETTINGS}, passes=passes_df, conditions=summary,
@@ -559,7 +568,12 @@ def figure_unification(result: CycloneResult):
         lo, hi = u.line.predict_band(xs)
         ax.fill_between(xs, lo, hi, color="C1", alpha=0.2, label="95 % band of the line")
         ax.plot(xs, u.line.predict(xs), "C1-", lw=1.2,
-                label=f"R = {u.c_cyc:.3g}·X − {u.b_cyc:.3g}")
+                label=(f"R = {u.c_cyc:.3g}·X (through the origin, b_cyc = 0; used)" if u.through_origin
+                       else f"R = {u.c_cyc:.3g}·X − {u.b_cyc:.3g}"))
+        if u.full is not None:  # the line with intercept the selection did not keep, for comparison
+            p = u.selection.p_value if u.selection is not None else float("nan")
+            ax.plot(xs, u.full.line.predict(xs), "k--", lw=0.8,
+                    label=f"R = {u.full.c_cyc:.3g}·X − {u.full.b_cyc:.3g} (with intercept, not used; p = {p:.2g})")
     ax.axhline(0, color="0.5", lw=0.6)
     ax.set_xlabel("X = αH/K_c² u³ / (d_p μ^0.2) [m² kg⁻¹ s⁻¹]")
     ax.set_ylabel("mean extent of attrition per pass R [-]")
@@ -603,10 +617,73 @@ _CAPTIONS = {
                  "trend per test; open markers: passes excluded (debris at or below the balance resolution).",
     "mean_R_vs_variables": "Mean R over the passes against gas velocity, solids loading and particle size at fixed "
                            "levels of the other two, with the per-level log-log lines (thesis Table 4-2 method).",
-    "unification": "Mean R against the lumped group X with the straight line R = c_cyc X − b_cyc and its 95 % "
-                   "confidence band (thesis Fig 4-13).",
+    "unification": "Mean R against the lumped group X with the unification line the kernel uses and its 95 % "
+                   "confidence band (thesis Fig 4-13); when the model selection kept the line through the origin, "
+                   "the dashed line is the line with intercept R = c_cyc X − b_cyc it was compared with.",
     "schumann": "Schumann plot: cumulative undersize against size normalised by the feed's lower sieve.",
 }
+
+
+def _selection_sentence(ks: dict, fn) -> str:
+    """The nested comparison of the unification line in words: which line the kernel uses and why."""
+    ms = ks.get("model_selection")
+    if not ms:
+        return ""
+    stat = (f"F = {fn(ms['F'])}, p = {fn(ms['p_value'])}" if np.isfinite(ms["F"]) else "no F-test possible")
+    aic = f"AICc {fn(ms['aicc_simple'])} without, {fn(ms['aicc_full'])} with the intercept"
+    test = (f"the F-test at α = {fn(ms['alpha'])}" if ms["criterion"] == "F" else "AICc (lower by more than 2)")
+    if ks["through_origin"]:
+        return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
+                f"n = {ms['n']}): b_cyc = 0, the data do not support an intercept ({ms['reason']}), so the kernel "
+                "uses the line through the origin R = c_cyc X and there is no transition velocity: attrition at "
+                "any gas velocity. Setting model_selection = full gives the line with intercept (thesis Fig 4-13).")
+    if ms["policy"] == "full" and ms["kept"] == ms["simple"]:
+        return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
+                f"n = {ms['n']}): by {test} the line through the origin would do ({ms['reason']}), but "
+                "model_selection = full: the kernel uses the line with intercept, as the thesis does.")
+    return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
+            f"n = {ms['n']}): the data reject the line through the origin ({ms['reason']}); the kernel uses the line "
+            "with intercept and its transition velocity.")
+
+
+def _kernel_blocks(result: CycloneResult, ks: dict, fn, Paragraph, Table) -> list:
+    """Report blocks of the unification line: the constants used, the model comparison, u_cyc,0 or its absence,
+    and the full line when it is not the one used."""
+    blocks = []
+    thesis = "Thesis Table 6-4: c_cyc = 1.67×10⁻⁶ kg s m⁻², b_cyc = 4.95×10⁻⁵."
+    cpart = (f"c_cyc = {fn(ks['c_cyc'])} ± {fn(ks['c_cyc_se'])} kg s m⁻² (95 %: {fn(ks['c_cyc_ci95'][0])} … "
+             f"{fn(ks['c_cyc_ci95'][1])})")
+    if ks["through_origin"]:
+        blocks.append(Paragraph(f"Kernel: R = c_cyc X through the origin, {cpart}; b_cyc = 0 (model selection); "
+                                f"R² = {fn(ks['r2'])}, n = {ks['n']}. {thesis}"))
+    else:
+        blocks.append(Paragraph(
+            f"Kernel: R = c_cyc X − b_cyc, {cpart}; b_cyc = {fn(ks['b_cyc'])} ± {fn(ks['b_cyc_se'])} (95 %: "
+            f"{fn(ks['b_cyc_ci95'][0])} … {fn(ks['b_cyc_ci95'][1])}); R² = {fn(ks['r2'])}, n = {ks['n']}. {thesis}"))
+    sentence = _selection_sentence(ks, fn)
+    if sentence:
+        blocks.append(Paragraph(sentence))
+    fm = ks["full_model"]
+    if ks["through_origin"]:
+        blocks.append(Table("The two nested unification lines: the one the kernel uses (through the origin) and the "
+                            "line with intercept it was compared with", pd.DataFrame([
+                                {"line": "through the origin (used)", "c_cyc [kg s m⁻²]": ks["c_cyc"],
+                                 "± SE": ks["c_cyc_se"], "b_cyc [-]": 0.0, "± SE ": None, "b_cyc 95 % low": None,
+                                 "b_cyc 95 % high": None, "R² [-]": ks["r2"]},
+                                {"line": "with intercept (model_selection=full)", "c_cyc [kg s m⁻²]": fm["c_cyc"],
+                                 "± SE": fm["c_cyc_se"], "b_cyc [-]": fm["b_cyc"], "± SE ": fm["b_cyc_se"],
+                                 "b_cyc 95 % low": fm["b_cyc_ci95"][0], "b_cyc 95 % high": fm["b_cyc_ci95"][1],
+                                 "R² [-]": fm["r2"]}])))
+        blocks.append(Paragraph("No transition velocity u_cyc,0: the line through the origin predicts attrition at "
+                                "any gas velocity (Eq 4-4 needs b_cyc > 0)."))
+    elif ks["u_cyc0_m_s"]:
+        u0 = pd.DataFrame([{"d_p [µm]": float(k.split("|")[0]), "μ [-]": float(k.split("|")[1]),
+                            "u_cyc,0 [m s⁻¹]": v, "95 % low": ks["u_cyc0_ci95_m_s"][k][0],
+                            "95 % high": ks["u_cyc0_ci95_m_s"][k][1]} for k, v in ks["u_cyc0_m_s"].items()])
+        blocks.append(Table("Transition velocity u_cyc,0 (Eq 4-4, exponent +1/3) per size and loading, with "
+                            "its 95 % interval from Fieller's theorem for the abscissa intercept b_cyc/c_cyc "
+                            "(a lower bound of 0: a line through the origin is not excluded)", u0))
+    return blocks
 
 
 def cyclone_report_sections(result: CycloneResult) -> list:
@@ -626,7 +703,12 @@ def cyclone_report_sections(result: CycloneResult) -> list:
         Paragraph("Eq 4-4 is printed with the exponent −1/3; only +1/3 is the zero of the fitted line (it gives "
                   "about 6.4 m/s for 355-400 µm at μ = 0.1, consistent with attrition vanishing near 12 m/s), so "
                   "+1/3 is used (docs/decisions.md). Eq 4-3 is printed without the constant term; the fitted line "
-                  "of Fig 4-13 has it, and so does this reduction."),
+                  "of Fig 4-13 has it. This reduction fits both and keeps the simpler line through the origin "
+                  "(b_cyc = 0, no transition velocity) unless the data reject it "
+                  + (f"(nested F-test at α = {fn(st['selection_alpha'])}" if st["selection_criterion"] == "F"
+                     else "(AICc lower by more than 2 for the line with intercept")
+                  + f"; setting model_selection = {st['model_selection']}"
+                  + (", the line with intercept always used)." if st["model_selection"] == "full" else ").")),
         Paragraph(f"The chaining check compares each pass's feed with the previous pass's mother mass: a difference "
                   f"above the balance resolution ({fn(st['balance_resolution_g'])} g) is a warning, a feed larger "
                   f"than the previous mother mass by more than {fn(st['chain_tolerance_g'])} g an error. Passes whose "
@@ -705,23 +787,7 @@ def cyclone_report_sections(result: CycloneResult) -> list:
     ks = result.kernel_summary()
     kern = Section("Unification line and cyclone kernel", [])
     if ks:
-        kern.blocks.append(Paragraph(
-            f"c_cyc = {fn(ks['c_cyc'])} ± {fn(ks['c_cyc_se'])} kg s m⁻² (95 %: {fn(ks['c_cyc_ci95'][0])} … "
-            f"{fn(ks['c_cyc_ci95'][1])}); b_cyc = {fn(ks['b_cyc'])} ± {fn(ks['b_cyc_se'])} (95 %: "
-            f"{fn(ks['b_cyc_ci95'][0])} … {fn(ks['b_cyc_ci95'][1])}); R² = {fn(ks['r2'])}, n = {ks['n']}. "
-            "Thesis Table 6-4: c_cyc = 1.67×10⁻⁶ kg s m⁻², b_cyc = 4.95×10⁻⁵."))
-        it = ks.get("intercept_test")
-        if it:
-            kern.blocks.append(Paragraph(
-                f"Is the intercept needed? F-test of the line against one through the origin: F = {fn(it['F'])}, "
-                f"p = {fn(it['p_value'])}; kept: {it['kept']} (AICc {fn(it['aicc_simple'])} without, "
-                f"{fn(it['aicc_full'])} with the intercept). A line through the origin means no transition velocity."))
-        u0 = pd.DataFrame([{"d_p [µm]": float(k.split("|")[0]), "μ [-]": float(k.split("|")[1]),
-                            "u_cyc,0 [m s⁻¹]": v, "95 % low": ks["u_cyc0_ci95_m_s"][k][0],
-                            "95 % high": ks["u_cyc0_ci95_m_s"][k][1]} for k, v in ks["u_cyc0_m_s"].items()])
-        kern.blocks.append(Table("Transition velocity u_cyc,0 (Eq 4-4, exponent +1/3) per size and loading, with "
-                                 "its 95 % interval from Fieller's theorem for the abscissa intercept b_cyc/c_cyc "
-                                 "(a lower bound of 0: a line through the origin is not excluded)", u0))
+        kern.blocks += _kernel_blocks(result, ks, fn, Paragraph, Table)
     else:
         kern.blocks.append(Paragraph("The unification line could not be fitted (see the flags)."))
     kern.blocks.append(Figure(_CAPTIONS["unification"], figs.pop("unification")))
@@ -772,7 +838,8 @@ def model_mean_R(u, d_p, mu, model="line", c_cyc=1.67e-6, b_cyc=4.95e-5, breakab
 
 def synthetic_campaign(seed: int = 4, model: str = "line", n_passes: int = 20, m_charge_g: float = 15.0,
                        resolution_g: float = 1e-4, sigma_condition: float = 0.06, sigma_pass: float = 0.08,
-                       undetectable_below_m_s: float = 14.0, noise: bool = True, extension: bool = True) -> dict:
+                       undetectable_below_m_s: float = 14.0, noise: bool = True, extension: bool = True,
+                       c_cyc: float = 1.67e-6, b_cyc: float = 4.95e-5) -> dict:
     """The Table 4-1 cyclone campaign, generated from known parameters.
 
     Parameters
@@ -792,6 +859,10 @@ def synthetic_campaign(seed: int = 4, model: str = "line", n_passes: int = 20, m
         False gives the exact model means (no scatter, no rounding): the oracle of the round-trip tests.
     extension : bool
         Run 355-400 µm at 20 m/s, μ 0.1 to 40 passes with the walls cleaned before pass 21 (thesis Fig 4-8).
+    c_cyc, b_cyc : float
+        Slope [kg s/m²] and intercept magnitude [-] of the generating line (Table 6-4 values by default, which
+        the example campaign uses); ``b_cyc=0`` generates the nested line through the origin (model-selection
+        tests).
 
     Returns
     -------
@@ -826,7 +897,7 @@ def synthetic_campaign(seed: int = 4, model: str = "line", n_passes: int = 20, m
         rho = float(gas_density(T_C + 273.15, 101325.0))
         Q = u * a * b
         ms = mu * rho * Q * 1e3  # g/s
-        Rm = float(model_mean_R(u, d, mu, model))
+        Rm = float(model_mean_R(u, d, mu, model, c_cyc=c_cyc, b_cyc=b_cyc))
         detectable = u >= undetectable_below_m_s
         Rc = Rm * (float(np.exp(rng.normal(0, sigma_condition))) if noise else 1.0)
         k = 0.2 + 0.1 * (u - 16) / 8 + 0.05 * (mu - 0.1) / 0.9 + (rng.uniform(-0.03, 0.03) if noise else 0.0)
@@ -881,7 +952,7 @@ def synthetic_campaign(seed: int = 4, model: str = "line", n_passes: int = 20, m
     # cut-off, slopes 1.0 (cyclone) and 1.1 (single particle), scaled by the extent, on the sieve series.
     sizes = [300, 250, 212, 180, 150, 106, 75, 53, 38, 25]
     sch = []
-    r_cyc = float(model_mean_R(24.0, 377.5e-6, 0.1, model))
+    r_cyc = float(model_mean_R(24.0, 377.5e-6, 0.1, model, c_cyc=c_cyc, b_cyc=b_cyc))
     r_sp = 2.69e-5 * 3300 * 377.5e-6 * 26.0 ** 2 - 2.32e-5  # Eq 3-13, normal impact at 26 m/s
     for series, source, r, m in (("cyclone 355-400 µm, 24 m/s, μ 0.1", "cyclone", r_cyc, 1.0),
                                  ("single particle 355-400 µm, 26 m/s normal", "single_particle", r_sp, 1.1)):
@@ -922,13 +993,16 @@ def _add_arguments(p):
     p.add_argument("--breakability", type=float, help="αH/K_c² in m²/J (default 2.69e-5, Table 3-3)")
     p.add_argument("--size", choices=("arithmetic", "geometric"), help="representative size of a cut")
     p.add_argument("--power-law", choices=("joint", "one_variable"), help="which exponents are the result")
+    p.add_argument("--model-selection", choices=POLICIES,
+                   help="simplest (default): the unification line through the origin (b_cyc = 0) unless an F-test "
+                        "rejects it; full: always the line with intercept (the thesis's Eq 4-3 fit)")
 
 
 def _settings_from_args(args) -> dict:
     s = {}
     for attr, key in (("resolution_g", "balance_resolution_g"), ("chain_tolerance_g", "chain_tolerance_g"),
                       ("breakability", "breakability_m2_J"), ("size", "representative_size"),
-                      ("power_law", "power_law_method")):
+                      ("power_law", "power_law_method"), ("model_selection", "model_selection")):
         v = getattr(args, attr, None)
         if v is not None:
             s[key] = v
@@ -940,5 +1014,6 @@ register(ExperimentKind(
     order=20, add_arguments=_add_arguments, settings_from_args=_settings_from_args,
     help="Reduce cyclone multi-pass attrition tests: R⁻, R⁺, R*, R per pass with the chaining check, the trend "
          "over passes and the mean per test, power indices on gas velocity, loading and size (one-variable and "
-         "joint), the unification line R = c_cyc X − b_cyc with u_cyc,0 (Eq 4-4), and the cyclone kernel.",
+         "joint), the unification line R = c_cyc X − b_cyc with u_cyc,0 (Eq 4-4) or, when the data do not support "
+         "the intercept, R = c_cyc X through the origin, and the cyclone kernel.",
     extra={"setting_meanings": SETTING_MEANINGS}))

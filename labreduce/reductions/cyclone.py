@@ -15,6 +15,7 @@ import pandas as pd
 from labreduce.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fit_line
 from labreduce.fits.powerlaw import PowerLawFit, fit_power_law_loglinear
+from labreduce.modelselect import NestedComparison, SelectionPolicy, compare_intercept
 from labreduce.physics.cyclone import lumped_group, transition_velocity
 from labreduce.reductions.breakage import extent_of_breakage
 from labreduce.results import ReductionResult
@@ -254,6 +255,10 @@ class UnificationFit:
 
     ``c_cyc`` [kg s/m²] is the slope, ``b_cyc`` [-] the magnitude of the negative intercept (Table 6-4 prints its
     unit as s⁻¹; see docs/decisions.md). ``line`` is the underlying :class:`~labreduce.fits.linear.LineFit`.
+
+    When the model selection (issue 8) dropped the intercept, the line runs through the origin (``b_cyc = 0``,
+    ``line.through_origin``), ``full`` holds the line with intercept it was compared with, and ``selection`` the
+    :class:`~labreduce.modelselect.NestedComparison`; ``policy`` is the ``model_selection`` mode.
     """
 
     c_cyc: float
@@ -262,13 +267,55 @@ class UnificationFit:
     b_cyc_se: float
     c_cyc_ci: tuple[float, float]
     b_cyc_ci: tuple[float, float]
-    covariance: np.ndarray  # order (c_cyc, b_cyc)
+    covariance: np.ndarray  # order (c_cyc, b_cyc); the b_cyc row and column are 0 for a line through the origin
     breakability: float
     exponents: dict
     line: LineFit
+    full: "UnificationFit | None" = None  # the line with intercept, when this one is the simpler one kept
+    selection: NestedComparison | None = None
+    policy: str = "full"
+
+    @property
+    def through_origin(self) -> bool:
+        """True when b_cyc is fixed at 0 (the line through the origin of the model selection)."""
+        return self.line.through_origin
+
+    @property
+    def unification_full(self) -> "UnificationFit":
+        """The line with intercept (the thesis's form): ``full`` when the selection dropped b_cyc, else self."""
+        return self.full if self.full is not None else self
+
+    @property
+    def has_transition(self) -> bool:
+        """A transition velocity exists only for a fitted positive b_cyc with a positive slope (Eq 4-4)."""
+        return not self.through_origin and self.b_cyc > 0 and self.c_cyc > 0
+
+    @property
+    def fitted_names(self) -> list[str]:
+        """The fitted parameters, in the order of :attr:`fitted_covariance` (b_cyc only when fitted)."""
+        return ["c_cyc"] if self.through_origin else ["c_cyc", "b_cyc"]
+
+    @property
+    def fitted_covariance(self) -> np.ndarray:
+        """Covariance of the fitted parameters only (1×1 for a line through the origin)."""
+        return self.covariance[:1, :1].copy() if self.through_origin else self.covariance
+
+    def selection_dict(self) -> dict | None:
+        """The comparison of the line with the line through the origin, with the model used and the policy."""
+        if self.selection is None:
+            return None
+        used = self.selection.simple if self.through_origin else self.selection.full
+        return {**self.selection.to_dict(), "used": used, "policy": self.policy}
 
     def u0(self, d_p, mu):
-        """Transition velocity u_cyc,0 (Eq 4-4 with exponent +1/3) [m/s]; d_p in m."""
+        """Transition velocity u_cyc,0 (Eq 4-4 with exponent +1/3) [m/s]; d_p in m.
+
+        A line through the origin crosses R = 0 at X = 0: u_cyc,0 = 0, attrition at any velocity (the convention
+        of :func:`labreduce.kernels.evaluate.cyclone_u0`); reports say "no transition velocity" instead.
+        """
+        if self.through_origin:
+            z = np.zeros(np.broadcast(np.asarray(d_p, float), np.asarray(mu, float)).shape)
+            return float(z) if z.ndim == 0 else z
         return transition_velocity(d_p, mu, self.breakability, self.c_cyc, self.b_cyc)
 
     def u0_interval(self, d_p, mu, level: float = 0.95) -> tuple[float, float]:
@@ -294,41 +341,117 @@ class UnificationFit:
         return (float(np.cbrt(max(lo, 0.0) * scale)), float(np.cbrt(max(hi, 0.0) * scale)))
 
     def report(self) -> str:
-        return "\n".join([
-            "[[Cyclone unification line R = c_cyc X - b_cyc]]",
-            f"    n = {self.line.n}, R² = {self.line.r2:.4f}",
-            f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
-            f"{self.c_cyc_ci[1]:.4g})",
-            f"    b_cyc = {self.b_cyc:.4g} ± {self.b_cyc_se:.2g}  (95 %: {self.b_cyc_ci[0]:.4g} .. "
-            f"{self.b_cyc_ci[1]:.4g})"])
+        if self.through_origin:
+            head = [
+                "[[Cyclone unification line R = c_cyc X (through the origin: b_cyc = 0, no transition velocity)]]",
+                f"    n = {self.line.n}, R² = {self.line.r2:.4f}",
+                f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
+                f"{self.c_cyc_ci[1]:.4g})",
+                f"    b_cyc = 0 (model selection: {self.selection.reason if self.selection else 'fixed'})"]
+        else:
+            head = [
+                "[[Cyclone unification line R = c_cyc X - b_cyc]]",
+                f"    n = {self.line.n}, R² = {self.line.r2:.4f}",
+                f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
+                f"{self.c_cyc_ci[1]:.4g})",
+                f"    b_cyc = {self.b_cyc:.4g} ± {self.b_cyc_se:.2g}  (95 %: {self.b_cyc_ci[0]:.4g} .. "
+                f"{self.b_cyc_ci[1]:.4g})"]
+        if self.selection is not None:
+            head.append(self.selection.report())
+            head.append(f"    the kernel uses: {self.selection_dict()['used']} (policy model_selection="
+                        f"{self.policy})")
+        if self.full is not None:
+            f = self.full
+            head.append(f"    full model (model_selection=full): c_cyc = {f.c_cyc:.4g} ± {f.c_cyc_se:.2g}, "
+                        f"b_cyc = {f.b_cyc:.4g} ± {f.b_cyc_se:.2g} (95 %: {f.b_cyc_ci[0]:.4g} .. "
+                        f"{f.b_cyc_ci[1]:.4g})")
+        return "\n".join(head)
 
 
-def _intercept_test(line: LineFit) -> dict | None:
-    """Is the intercept −b_cyc needed? F-test of the line against one through the origin (labreduce.modelselect);
-    a line through the origin means no transition velocity."""
-    from labreduce.modelselect import compare_intercept
-
-    try:
-        return compare_intercept(line.x, line.y, what="cyclone unification line").to_dict()
-    except InputError:
-        return None
-
-
-def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS) -> UnificationFit:
-    """Fit R = c_cyc X − b_cyc with X = αH/K_c² u^e_u d_p^e_d μ^e_μ (Fig 4-13, Eq 4-3; SI inputs, d_p in m)."""
+def lumped_abscissa(u, d_p, mu, breakability, exponents=LUMP_EXPONENTS):
+    """The abscissa of Fig 4-13, X = αH/K_c² u^e_u d_p^e_d μ^e_μ [m²/(kg s) for the Eq 4-3 exponents]; SI, d_p in m."""
     e = dict(exponents)
     if e == LUMP_EXPONENTS:
-        X = lumped_group(u, d_p, mu, breakability)
-    else:
-        X = (breakability * np.asarray(u, float) ** e["u"] * np.asarray(d_p, float) ** e["d"]
-             * np.asarray(mu, float) ** e["mu"])
-    line = fit_line(X, R, what="cyclone unification line (R against the lumped group)")
+        return lumped_group(u, d_p, mu, breakability)
+    return (breakability * np.asarray(u, float) ** e["u"] * np.asarray(d_p, float) ** e["d"]
+            * np.asarray(mu, float) ** e["mu"])
+
+
+def _unification_from_line(line: LineFit, breakability: float, exponents: dict) -> UnificationFit:
+    """c_cyc = slope, b_cyc = −intercept, covariance reordered to (c_cyc, b_cyc) with the sign of b flipped."""
     cov = np.array([[line.covariance[1, 1], -line.covariance[0, 1]],
-                    [-line.covariance[1, 0], line.covariance[0, 0]]])
-    return UnificationFit(c_cyc=line.slope, b_cyc=-line.intercept, c_cyc_se=line.slope_se,
+                    [-line.covariance[1, 0], line.covariance[0, 0]]]) + 0.0  # + 0.0: a fixed zero reads 0, not -0
+    return UnificationFit(c_cyc=line.slope, b_cyc=-line.intercept + 0.0, c_cyc_se=line.slope_se,
                           b_cyc_se=line.intercept_se, c_cyc_ci=line.slope_ci,
-                          b_cyc_ci=(-line.intercept_ci[1], -line.intercept_ci[0]), covariance=cov,
-                          breakability=breakability, exponents=e, line=line)
+                          b_cyc_ci=(-line.intercept_ci[1] + 0.0, -line.intercept_ci[0] + 0.0), covariance=cov,
+                          breakability=breakability, exponents=dict(exponents), line=line)
+
+
+def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS,
+                    through_origin: bool = False) -> UnificationFit:
+    """Fit R = c_cyc X − b_cyc with X = αH/K_c² u^e_u d_p^e_d μ^e_μ (Fig 4-13, Eq 4-3; SI inputs, d_p in m), OLS.
+
+    ``through_origin=True`` fits the nested line R = c_cyc X (b_cyc = 0, no transition velocity). This function
+    fits what it is asked; :func:`select_unification` decides between the two.
+    """
+    X = lumped_abscissa(u, d_p, mu, breakability, exponents)
+    line = fit_line(X, R, what="cyclone unification line (R against the lumped group)",
+                    through_origin=through_origin)
+    return _unification_from_line(line, breakability, exponents)
+
+
+def select_unification(full: UnificationFit, policy: SelectionPolicy) -> UnificationFit:
+    """Keep the simplest unification line the data do not reject (issue 8): the line with intercept (Eq 4-3
+    with −b_cyc, Fig 4-13) against the line through the origin, R = c_cyc X.
+
+    The comparison (:func:`labreduce.modelselect.compare_intercept`, nested F-test or AICc) uses the residuals
+    and weights of ``full`` (OLS today). Returns the line through the origin, carrying ``full``, when
+    ``policy.choose`` says so, else ``full``; both carry the comparison. A line through the origin means no
+    transition velocity: attrition at any gas velocity.
+    """
+    ln = full.line
+    w = ln.weights if ln.weighted else None
+    try:
+        cmp = compare_intercept(ln.x, ln.y, weights=w, criterion=policy.criterion, alpha=policy.alpha,
+                                what="cyclone unification line")
+    except InputError:
+        return full  # fit_line refused the same data first; nothing to compare
+    full.selection, full.policy = cmp, policy.mode
+    if not policy.choose(cmp):
+        return full
+    line0 = fit_line(ln.x, ln.y, weights=w, what="cyclone unification line (R against the lumped group)",
+                     through_origin=True)
+    kept = _unification_from_line(line0, full.breakability, full.exponents)
+    kept.full, kept.selection, kept.policy = full, cmp, policy.mode
+    return kept
+
+
+def kernel_table_rows(u: UnificationFit, u0: dict | None) -> list[dict]:
+    """Rows of the kernel table (kernel.csv): the constants the kernel uses, with SE and 95 % interval, the
+    transition velocities (none for a line through the origin), and, when the selection dropped b_cyc, the full
+    line with intercept for comparison (``used`` False)."""
+    unit_c = "kg s/m^2"
+    rows = [{"parameter": "c_cyc", "value": u.c_cyc, "se": u.c_cyc_se, "ci95_lo": u.c_cyc_ci[0],
+             "ci95_hi": u.c_cyc_ci[1], "unit": unit_c, "source": "fit", "used": True}]
+    if u.through_origin:
+        rows.append({"parameter": "b_cyc", "value": 0.0, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
+                     "unit": "1", "source": f"model selection ({u.selection.reason if u.selection else 'fixed'})",
+                     "used": True})
+        rows.append({"parameter": "u_cyc0", "value": np.nan, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
+                     "unit": "m/s", "source": "none: line through the origin, attrition at any velocity",
+                     "used": True})
+    else:
+        rows.append({"parameter": "b_cyc", "value": u.b_cyc, "se": u.b_cyc_se, "ci95_lo": u.b_cyc_ci[0],
+                     "ci95_hi": u.b_cyc_ci[1], "unit": "1", "source": "fit", "used": True})
+        rows += [{"parameter": f"u_cyc0[{k}]", "value": v, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
+                  "unit": "m/s", "source": "Eq 4-4", "used": True} for k, v in (u0 or {}).items()]
+    if u.full is not None:
+        f = u.full
+        rows += [{"parameter": "c_cyc (full model, not used)", "value": f.c_cyc, "se": f.c_cyc_se,
+                  "ci95_lo": f.c_cyc_ci[0], "ci95_hi": f.c_cyc_ci[1], "unit": unit_c, "source": "fit", "used": False},
+                 {"parameter": "b_cyc (full model, not used)", "value": f.b_cyc, "se": f.b_cyc_se,
+                  "ci95_lo": f.b_cyc_ci[0], "ci95_hi": f.b_cyc_ci[1], "unit": "1", "source": "fit", "used": False}]
+    return rows
 
 
 # ---------------------------------------------------------------------------------------------- the result
@@ -403,10 +526,16 @@ class CycloneResult(ReductionResult):
         doc["joint"] = jt
         return doc
 
-    def kernel_summary(self) -> dict | None:
-        u = self.unification
-        if u is None:
-            return None
+    @property
+    def unification_full(self) -> UnificationFit | None:
+        """The line with intercept (thesis form) whichever line the selection kept (None when none was fitted)."""
+        return None if self.unification is None else self.unification.unification_full
+
+    def _u0_table(self, u: UnificationFit) -> tuple[dict, dict] | tuple[None, None]:
+        """u_cyc,0 and its Fieller interval per (d_p, μ) of the tests; (None, None) without a transition velocity
+        (a line through the origin: attrition at any velocity)."""
+        if u.through_origin:
+            return None, None
         u0, u0ci = {}, {}
         for r in self.conditions.itertuples():
             key = f"{r.d_um:.4g}|{r.solids_loading:.3g}"
@@ -414,12 +543,37 @@ class CycloneResult(ReductionResult):
                 continue
             u0[key] = float(u.u0(r.d_um * 1e-6, r.solids_loading))
             u0ci[key] = list(u.u0_interval(r.d_um * 1e-6, r.solids_loading))
-        return {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": u.b_cyc_se,
-                "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": list(u.b_cyc_ci), "r2": u.line.r2, "n": u.line.n,
-                "alpha_H_Kc2": u.breakability, "exponents": u.exponents, "u_cyc0_m_s": u0,
-                "u_cyc0_ci95_m_s": u0ci, "intercept_test": _intercept_test(u.line),
-                "equation": "R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) - b_cyc (Eq 4-3 with the fitted "
-                            "intercept); u_cyc0 = (b_cyc d_p mu^0.2 / (alphaH/Kc^2 c_cyc))^(1/3) (Eq 4-4, +1/3)"}
+        return u0, u0ci
+
+    def kernel_summary(self) -> dict | None:
+        u = self.unification
+        if u is None:
+            return None
+        u0, u0ci = self._u0_table(u)
+        sel = u.selection_dict()
+        doc = {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": u.b_cyc_se,
+               "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": list(u.b_cyc_ci), "r2": u.line.r2, "n": u.line.n,
+               "alpha_H_Kc2": u.breakability, "exponents": u.exponents, "through_origin": u.through_origin,
+               "b_cyc_source": (f"model selection ({u.selection.reason})" if u.through_origin and u.selection
+                                else "fit"),
+               "u_cyc0_m_s": u0, "u_cyc0_ci95_m_s": u0ci,
+               "transition_velocity": ("none: the line runs through the origin (b_cyc = 0), attrition at any gas "
+                                       "velocity" if u.through_origin else
+                                       "Eq 4-4" if u.has_transition else
+                                       "none: the fitted intercept is not negative (b_cyc <= 0)"),
+               "intercept_test": u.selection.to_dict() if u.selection is not None else None,
+               "model_selection": sel,
+               "equation": ("R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) (Eq 4-3, the line through the origin "
+                            "kept by the model selection; b_cyc = 0, no transition velocity)" if u.through_origin
+                            else "R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) - b_cyc (Eq 4-3 with the fitted "
+                            "intercept); u_cyc0 = (b_cyc d_p mu^0.2 / (alphaH/Kc^2 c_cyc))^(1/3) (Eq 4-4, +1/3)")}
+        f = u.unification_full
+        fu0, fu0ci = self._u0_table(f)
+        doc["full_model"] = {"c_cyc": f.c_cyc, "b_cyc": f.b_cyc, "c_cyc_se": f.c_cyc_se, "b_cyc_se": f.b_cyc_se,
+                             "c_cyc_ci95": list(f.c_cyc_ci), "b_cyc_ci95": list(f.b_cyc_ci), "r2": f.line.r2,
+                             "n": f.line.n, "covariance": f.covariance.tolist(), "u_cyc0_m_s": fu0,
+                             "u_cyc0_ci95_m_s": fu0ci, "used": not u.through_origin}
+        return doc
 
     def to_json(self) -> dict:
         passes = self.passes.drop(columns=[c for c in ("_row",) if c in self.passes.columns])
@@ -432,6 +586,9 @@ class CycloneResult(ReductionResult):
         return {"kind": self.kind, "material": self.material, "settings": self.settings,
                 "passes": passes.to_dict("records"), "conditions": conds, "power_law": self.power_law(),
                 "kernel": self.kernel_summary(),
+                "model_selection": ({"unification_intercept": self.unification.selection_dict()}
+                                    if self.unification is not None and self.unification.selection is not None
+                                    else None),
                 "schumann": self.schumann_fits,
                 "flags": [f.to_dict() for f in self.flags]}
 
@@ -451,14 +608,9 @@ class CycloneResult(ReductionResult):
                              "thesis": THESIS_EXPONENTS[k]})
         t["power_law"] = pd.DataFrame(rows)
         t["inlet_pipe"] = self.inlet_pipe_table()
-        ks = self.kernel_summary()
-        if ks:
-            t["kernel"] = pd.DataFrame([{"parameter": "c_cyc", "value": ks["c_cyc"], "se": ks["c_cyc_se"],
-                                         "unit": "kg s/m^2"},
-                                        {"parameter": "b_cyc", "value": ks["b_cyc"], "se": ks["b_cyc_se"],
-                                         "unit": "1"}]
-                                       + [{"parameter": f"u_cyc0[{k}]", "value": v, "se": np.nan, "unit": "m/s"}
-                                          for k, v in ks["u_cyc0_m_s"].items()])
+        u = self.unification
+        if u is not None:
+            t["kernel"] = pd.DataFrame(kernel_table_rows(u, self._u0_table(u)[0]))
         return t
 
     def figures(self) -> dict:
@@ -488,8 +640,12 @@ class CycloneResult(ReductionResult):
         if u is not None:
             rows.append({**base, "n": u.line.n, "quantity": "c_cyc", "value": u.c_cyc, "unit": "kg s/m^2",
                          "ci95_lo": u.c_cyc_ci[0], "ci95_hi": u.c_cyc_ci[1]})
-            rows.append({**base, "n": u.line.n, "quantity": "b_cyc", "value": u.b_cyc, "unit": "",
-                         "ci95_lo": u.b_cyc_ci[0], "ci95_hi": u.b_cyc_ci[1]})
+            if u.through_origin:  # b_cyc fixed at 0 by the model selection: no interval to report
+                rows.append({**base, "n": u.line.n, "quantity": "b_cyc (0: line through the origin, no transition "
+                             "velocity)", "value": 0.0, "unit": "", "ci95_lo": None, "ci95_hi": None})
+            else:
+                rows.append({**base, "n": u.line.n, "quantity": "b_cyc", "value": u.b_cyc, "unit": "",
+                             "ci95_lo": u.b_cyc_ci[0], "ci95_hi": u.b_cyc_ci[1]})
         pl = self.power_law()
         for k in ("u", "mu", "d"):
             if pl.get(f"exp_{k}") is not None:
@@ -511,11 +667,14 @@ class CycloneResult(ReductionResult):
             "parameters": {
                 "alpha_H_Kc2": {"value": u.breakability, "unit": "m^2/J", "source": "setting (Table 3-3)"},
                 "c_cyc": {"value": u.c_cyc, "unit": unit_c, "stderr": u.c_cyc_se, "source": "fit"},
-                "b_cyc": {"value": u.b_cyc, "unit": "dimensionless", "stderr": u.b_cyc_se, "source": "fit"},
+                "b_cyc": ({"value": 0.0, "unit": "dimensionless",
+                           "source": f"model selection ({u.selection.reason if u.selection else 'fixed'})"}
+                          if u.through_origin else
+                          {"value": u.b_cyc, "unit": "dimensionless", "stderr": u.b_cyc_se, "source": "fit"}),
                 "exp_u": {"value": e["u"], "unit": "dimensionless", "source": "Eq 4-3"},
                 "exp_d": {"value": e["d"], "unit": "dimensionless", "source": "Eq 4-3"},
                 "exp_mu": {"value": e["mu"], "unit": "dimensionless", "source": "Eq 4-3"}},
-            "covariance": {"names": ["c_cyc", "b_cyc"], "matrix": u.covariance.tolist()},
+            "covariance": {"names": u.fitted_names, "matrix": u.fitted_covariance.tolist()},
             "validity": {
                 "u_cyc_in": {"min": float(c["gas_velocity_m_s"].min()), "max": float(c["gas_velocity_m_s"].max()),
                              "unit": "m/s"},
@@ -524,9 +683,14 @@ class CycloneResult(ReductionResult):
                        "unit": "dimensionless"}},
             "source": "fit",
             "notes": (f"Straight line of the 20-pass mean R against X = alphaH/Kc^2 u^3/(d_p mu^0.2) over "
-                      f"{u.line.n} conditions (R² = {u.line.r2:.3f}); b_cyc is the magnitude of the negative "
-                      "intercept; u_cyc0 with exponent +1/3 (Eq 4-4 prints -1/3, a typo). Conditions whose "
-                      "debris was at the balance resolution are excluded.")}]
+                      f"{u.line.n} conditions (R² = {u.line.r2:.3f}); "
+                      + (f"through the origin: the data do not support an intercept ({u.selection.reason}), "
+                         "b_cyc = 0 and there is no transition velocity (model_selection=full gives the line with "
+                         "intercept)" if u.through_origin else
+                         "b_cyc is the magnitude of the negative intercept; u_cyc0 with exponent +1/3 (Eq 4-4 "
+                         "prints -1/3, a typo)")
+                      + ". Conditions whose debris was at the balance resolution are excluded."),
+            **({"provenance": {"model_selection": u.selection_dict()}} if u.selection is not None else {})}]
 
     def report(self) -> str:
         lines = [f"[[cyclone reduction]]  {len(self.files)} file(s), {len(self.conditions)} test(s), "
@@ -576,8 +740,12 @@ def summarise_conditions(passes: pd.DataFrame, conditions: pd.DataFrame, min_pas
     return pd.DataFrame(rows), trends
 
 
-def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[Flag]):
-    """One-variable indices, joint power law and unification line over the tests in fits."""
+def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[Flag],
+                          policy: SelectionPolicy | None = None):
+    """One-variable indices, joint power law and unification line over the tests in fits.
+
+    The unification line is the simplest one the data do not reject under ``policy`` (default: the package
+    default, ``model_selection=simplest``, F-test at 0.05; see :func:`select_unification`)."""
     c = conds[conds["in_fits"]]
     if len(c) < 3:
         flags.append(Flag("fit", "power laws and unification line", f"{len(c)} test(s) in the fits; at least 3 "
@@ -608,7 +776,14 @@ def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[
         uni = unification_fit(R, u, d, mu, breakability)
     except InputError as e:
         flags.append(Flag("fit_not_identified", "unification line", f"not fitted: {e.message}", level="error"))
-    if uni is not None and uni.b_cyc <= 0:
+    if uni is not None:
+        uni = select_unification(uni, policy if policy is not None else SelectionPolicy())
+    if uni is not None and uni.through_origin:
+        flags.append(Flag("model_selection", "unification line", f"the data do not support an intercept b_cyc "
+                          f"({uni.selection.reason}): the line through the origin is used, b_cyc = 0 and there is "
+                          "no transition velocity (attrition at any gas velocity); model_selection=full gives the "
+                          "line with intercept", level="info"))
+    elif uni is not None and uni.b_cyc <= 0:
         flags.append(Flag("fit", "unification line", f"the fitted intercept is not negative (b_cyc = "
                           f"{uni.b_cyc:.3g}); no transition velocity", level="warning"))
     return one, joint, uni
