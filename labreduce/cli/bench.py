@@ -109,7 +109,9 @@ def register(subparsers) -> None:
     g.set_defaults(func=cmd_grid)
     for name, script, what in (("fits", "fit_estimators_jet_cyclone.py",
                                 "jet/cyclone power-law estimators (Monte Carlo)"),
-                               ("steady", "steady_state_detection.py", "steady-state criterion false/missed rates")):
+                               ("steady", "steady_state_detection.py", "steady-state criterion false/missed rates"),
+                               ("selection", "model_selection.py",
+                                "nested-model choice (impact intercept): false alarms, power, prediction error")):
         b = sub.add_parser(name, help=what)
         b.add_argument("--quick", action="store_true", help="fewer repeats")
         b.set_defaults(func=_script(script))
