@@ -72,8 +72,8 @@ def test_line_through_origin_is_reported_in_words(origin_truth):
     assert "no transition velocity" in origin_truth.report()
     sec = next(s for s in origin_truth.report_sections() if s.title == "Unification line and cyclone kernel")
     text = " ".join(getattr(b, "text", "") for b in sec.blocks)
-    assert "b_cyc = 0, the data do not support an intercept" in text and "no transition velocity" in text
-    assert f"p = " in text and "AICc" in text
+    assert "b_cyc = 0: the data do not support an intercept" in text and "no transition velocity" in text
+    assert "p = " in text and "≥ 0.05" in text and "AICc" in text
     kt = origin_truth.tables()["kernel"]
     assert kt.loc[kt["parameter"] == "b_cyc", "source"].iloc[0].startswith("model selection")
     assert not kt["parameter"].str.startswith("u_cyc0[").any()

@@ -629,21 +629,25 @@ def _selection_sentence(ks: dict, fn) -> str:
     ms = ks.get("model_selection")
     if not ms:
         return ""
-    stat = (f"F = {fn(ms['F'])}, p = {fn(ms['p_value'])}" if np.isfinite(ms["F"]) else "no F-test possible")
+    n = f"n = {ms['n']}"
     aic = f"AICc {fn(ms['aicc_simple'])} without, {fn(ms['aicc_full'])} with the intercept"
-    test = (f"the F-test at α = {fn(ms['alpha'])}" if ms["criterion"] == "F" else "AICc (lower by more than 2)")
+    if not np.isfinite(ms["F"]):
+        stat = f"{ms['reason']}; {n}"
+    elif ms["criterion"] == "F":
+        rel = "≥" if ms["p_value"] >= ms["alpha"] else "<"
+        stat = f"F = {fn(ms['F'])}, p = {fn(ms['p_value'])} {rel} {fn(ms['alpha'])}; {aic}; {n}"
+    else:
+        stat = f"{aic}: {ms['reason']}; F = {fn(ms['F'])}, p = {fn(ms['p_value'])}; {n}"
+    head = "Is the intercept needed? Line with intercept against the line through the origin. "
     if ks["through_origin"]:
-        return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
-                f"n = {ms['n']}): b_cyc = 0, the data do not support an intercept ({ms['reason']}), so the kernel "
-                "uses the line through the origin R = c_cyc X and there is no transition velocity: attrition at "
-                "any gas velocity. Setting model_selection = full gives the line with intercept (thesis Fig 4-13).")
-    if ms["policy"] == "full" and ms["kept"] == ms["simple"]:
-        return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
-                f"n = {ms['n']}): by {test} the line through the origin would do ({ms['reason']}), but "
-                "model_selection = full: the kernel uses the line with intercept, as the thesis does.")
-    return (f"Is the intercept needed? Line through the origin against the line with intercept ({stat}; {aic}; "
-            f"n = {ms['n']}): the data reject the line through the origin ({ms['reason']}); the kernel uses the line "
-            "with intercept and its transition velocity.")
+        return (head + f"b_cyc = 0: the data do not support an intercept ({stat}), so the kernel uses the line "
+                "through the origin R = c_cyc X and there is no transition velocity (attrition at any gas "
+                "velocity). Setting model_selection = full gives the line with intercept (thesis Fig 4-13).")
+    if ms["kept"] == ms["simple"]:  # model_selection = full overrode the comparison
+        return (head + f"The data do not support an intercept ({stat}), but model_selection = full: the kernel "
+                "uses the line with intercept, as the thesis does.")
+    return (head + f"The data reject the line through the origin ({stat}): the kernel uses the line with intercept "
+            "and its transition velocity.")
 
 
 def _kernel_blocks(result: CycloneResult, ks: dict, fn, Paragraph, Table) -> list:

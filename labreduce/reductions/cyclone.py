@@ -475,6 +475,8 @@ class CycloneResult(ReductionResult):
     power_law_method : str
         "joint" or "one_variable": which set the ``power_law`` exponents report.
     unification : UnificationFit or None
+        The line the kernel uses: the line through the origin when the model selection dropped b_cyc (then
+        ``unification.full`` / :attr:`unification_full` is the line with intercept), else the line with intercept.
     schumann : DataFrame or None
         Optional size-distribution data for the Schumann plot.
     """
