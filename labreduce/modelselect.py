@@ -312,7 +312,9 @@ def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=N
         pred = par["A"].value * np.prod([xr[k] ** par[f"e_{k}"].value for k in xs], axis=0) - par["b"].value
         return (y / s - pred) * w
 
-    out = lmfit.minimize(resid, p, method="leastsq", nan_policy="omit")
+    # a misspecified threshold law drifts towards its boundary x → 0, A, b → ∞ (A (1 + x ln z) − b, a line in
+    # ln z) without converging: cap the evaluations (the RSS there changes by < 0.1 % in the tests' cases)
+    out = lmfit.minimize(resid, p, method="leastsq", nan_policy="omit", max_nfev=3000)
     r = resid(out.params)
     return ThresholdFit(A=float(out.params["A"].value) * s, b=float(out.params["b"].value) * s,
                         exponents={k: float(out.params[f"e_{k}"].value) for k in xs},
@@ -371,8 +373,9 @@ def compare_common_exponent_nls(y, xs: dict, pair: tuple[str, str], weights=None
     scale with residuals (y − fit)·weights, the residual definition of the threshold question, so the two
     questions can be asked one after the other (Seber & Wild 1989, §5.3: the F-test is approximate for a
     nonlinear model). The common-exponent fit starts from the log-linear fit of y against x_a·x_b; the separate
-    one from the common fit (and from ``full_fit``, a fit of the full model already made, if given: the better of
-    the two is kept), so the fuller fit cannot end worse by a bad start.
+    one from the common fit, so the fuller fit cannot end worse by a bad start; ``full_fit``, a fit of the full
+    model already made (step 1's), is used instead when it is already no worse than the common fit, and otherwise
+    when it is better than the refit.
 
     Where the pair's variables are collinear on log axes or one takes a single value, only the common exponent is
     identified: it is kept with that reason (no F, p). Raises InputError when even it is not identified.
@@ -407,9 +410,12 @@ def compare_common_exponent_nls(y, xs: dict, pair: tuple[str, str], weights=None
         return NestedComparison(names[0], names[1], n, simple.k, k_full, simple.rss, math.nan, criterion, alpha,
                                 math.nan, math.nan, aicc_least_squares(simple.rss, n, simple.k), math.nan, names[0],
                                 f"the separate exponents are not identified: {err.message}", {names[0]: simple})
-    full = _fit_threshold_power_law(y, xs, refs, weights, with_threshold, simple)
-    if full_fit is not None and full_fit.rss < full.rss:
-        full = full_fit
+    if full_fit is not None and full_fit.rss <= simple.rss:
+        full = full_fit  # already no worse than the nested simple fit: no need to refit from its start
+    else:
+        full = _fit_threshold_power_law(y, xs, refs, weights, with_threshold, simple)
+        if full_fit is not None and full_fit.rss < full.rss:
+            full = full_fit
     return compare_nested(simple.rss, simple.k, full.rss, full.k, n, simple=names[0], full=names[1],
                           criterion=criterion, alpha=alpha, fits={names[0]: simple, names[1]: full})
 
