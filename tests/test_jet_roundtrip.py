@@ -187,3 +187,17 @@ def test_sensitivity_table_contains_the_main_reading(reduced):
         for wf in ("run_end", "run_start"):
             n = sv[(sv["count"] == cnt) & (sv["window_from"] == wf)].sort_values("threshold_percent")
             assert list(n["steady_segments"]) == sorted(n["steady_segments"])
+
+
+def test_example_keeps_the_full_form_by_model_selection(reduced):
+    """On the example (true b_jet = 1.1e-9, x = 2 ≠ y = 1.7) the data reject both simpler nested laws, so the
+    numbers above are those of the thesis's full form under the default model_selection = simplest."""
+    res, r, _ = reduced
+    sel = r.fits["selection"]
+    assert sel.policy.mode == "simplest" and sel.is_full
+    assert sel.threshold.kept == "power law with threshold" and sel.threshold.p_value < 0.05
+    assert sel.common_exponent.kept == "separate exponents for u_jet and d_or" and sel.common_exponent.p_value < 0.05
+    assert r.fits["kept"] is r.fits["offset_nls"] and not r.unification.through_origin
+    jet = next(k for k in res.kernels() if k["type"] == "jet")
+    assert jet["provenance"]["model_selection"]["used"] == sel.used
+    assert jet["parameters"]["b_jet"]["source"] == "fit" and "u_jet0" in jet["parameters"]
