@@ -111,7 +111,8 @@ def test_no_threshold_json_and_reports_say_which_model_is_used(no_b):
 
     blocks = [b for s in res.report_sections() for b in s.blocks]
     para = " ".join(b.text for b in blocks if isinstance(b, Paragraph))
-    assert "b_jet = 0: the data do not support a threshold term" in para and "The kernel uses the " + NO_THRESHOLD in para
+    assert "b_jet = 0: the data do not support a threshold term" in para
+    assert "The kernel uses the " + NO_THRESHOLD in para
     kt = next(b for b in blocks if isinstance(b, Table) and b.caption.startswith("Jet kernel"))
     assert "no transition velocity" in " ".join(map(str, kt.df["value"]))
 
@@ -280,3 +281,22 @@ def test_clear_threshold_rejected_by_the_table_comparison():
         b = c["threshold"].fits[WITH_THRESHOLD].b
     assert kept >= 18  # the test has power against a clear threshold
     assert b == pytest.approx(4e-9, rel=0.5)
+
+
+def test_workbook_settings_sheet_reaches_the_policy(tmp_path):
+    """model_selection in a workbook's 'settings' sheet is read like the CLI option (b = 0 campaign)."""
+    from labreduce.experiments import jet
+    from labreduce.parsers.workbook import write_workbook
+
+    g = _generator(**NO_B)
+    df, _ = g.simulate(5)
+    w = df.copy()
+    w["timestamp"] = w["timestamp"].dt.strftime("%Y-%m-%d %H:%M")
+    sheets = {"weighings": w, "setup": g.setup_sheet(), "materials": g.materials_sheet()}
+    for mode, origin in (("full", False), ("simplest", True)):
+        book = tmp_path / mode / "EXP1.xlsx"
+        book.parent.mkdir()
+        write_workbook(book, {**sheets, "settings": pd.DataFrame({"setting": ["model_selection", "sensitivity"],
+                                                                  "value": [mode, "false"]})})
+        r = jet.reduce(book.parent).experiments[0]
+        assert r.settings["model_selection"] == mode and r.unification.through_origin is origin

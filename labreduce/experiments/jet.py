@@ -790,7 +790,8 @@ def report_sections(r: JetResult, named: bool = False) -> list:
         sv = r.sensitivity
         fit_blocks.append(Table("Sensitivity to the reading of the steady-state rule (Eq 5-14): threshold, number of "
                                 "consecutive e values, and where the window starts; c_jet and b_jet at the exponents "
-                                "of the main result; all else as set",
+                                "and line form (with or without b_jet) of the main result; p: each reading's own "
+                                "test of b_jet = 0; all else as set",
                                 pd.DataFrame({"e < [%]": sv["threshold_percent"], "count": sv["count"],
                                               "window from": sv["window_from"],
                                               "steady segments": [f"{a}/{b}" for a, b in
@@ -798,7 +799,9 @@ def report_sections(r: JetResult, named: bool = False) -> list:
                                               "Ṙ_bb [s⁻¹]": sv["R_bb_per_s"], "c_jet": sv["c_jet"],
                                               "b_jet [s⁻¹]": sv["b_jet_per_s"], "x (fit)": sv["x_fit"],
                                               "y (fit)": sv["y_fit"],
-                                              "u_jet,0 [m/s]": sv["u_jet0_m_s"]})))
+                                              "u_jet,0 [m/s]": sv["u_jet0_m_s"],
+                                              "p (b = 0)": sv["threshold_p"] if "threshold_p" in sv
+                                              else np.nan})))
     sel = r.fits.get("selection")
     if sel is not None:
         fit_blocks.append(Paragraph("Model selection (the simplest nested power law the data do not reject, asked in "

@@ -294,7 +294,8 @@ class OffsetPowerLawFit:
         if self.common:
             method += ", with x = y (one common exponent)"
         return {"method": method, "model": self.model, "with_threshold": self.with_threshold,
-                "common_exponent": self.common, "A_per_s": self.A, "b_per_s": self.b, "x": self.x, "y": self.y, "u_ref_m_s": self.u_ref,
+                "common_exponent": self.common, "A_per_s": self.A, "b_per_s": self.b, "x": self.x, "y": self.y,
+                "u_ref_m_s": self.u_ref,
                 "d_ref_m": self.d_ref, "stderr": self.stderr, "ci95": {k: list(v) for k, v in self.ci.items()},
                 "n": self.n, "dof": self.dof, "r2": self.r2, "aic": self.aic, "notes": self.notes}
 
@@ -628,7 +629,8 @@ def _stat_text(c: NestedComparison) -> str:
     """F, p and AICc of a comparison and the decision rule, e.g. "F = 0.54, p = 0.47 ≥ 0.05"."""
     a0, a1 = (f"{v:.1f}" if np.isfinite(v) else "∞" for v in (c.aicc_simple, c.aicc_full))
     if c.criterion == "F":
-        return f"F = {c.F:.3g}, p = {c.p_value:.3g} {'<' if c.p_value < c.alpha else '≥'} {c.alpha:g}; AICc {a0} vs {a1}"
+        rel = "<" if c.p_value < c.alpha else "≥"
+        return f"F = {c.F:.3g}, p = {c.p_value:.3g} {rel} {c.alpha:g}; AICc {a0} vs {a1}"
     return f"AICc {a0} vs {a1} (the fuller model needs it lower by more than 2); F = {c.F:.3g}, p = {c.p_value:.3g}"
 
 
