@@ -181,7 +181,8 @@ def test_model_selection_full_restores_the_thesis_form(no_b):
     assert u.c_jet == pytest.approx(direct.c_jet, rel=1e-12) and u.b_jet == pytest.approx(direct.b_jet, rel=1e-12)
     k = next(e for e in jet.kernels(r) if e["type"] == "jet")
     assert k["parameters"]["b_jet"]["source"] == "fit" and k["provenance"]["model_selection"]["policy"] == "full"
-    assert "model_selection = full" in " ".join(sel.sentences())
+    said = " ".join(sel.sentences())
+    assert "model_selection = full" in said and "kept as the policy asks" in said and "b_jet = 0" not in said
     # the full fit is the same under both policies
     assert simplest.experiments[0].fits["offset_nls"].x == off.x
 

@@ -595,9 +595,12 @@ class JetModelSelection:
         out = []
         t = self.threshold
         if isinstance(t, NestedComparison):
-            if t.keeps_simple:
-                out.append(f"b_jet = 0: the data do not support a threshold term ({_stat_text(t)})"
-                           + ("; no transition velocity" if not self.with_threshold else ""))
+            if t.keeps_simple and not self.with_threshold:
+                out.append(f"b_jet = 0: the data do not support a threshold term ({_stat_text(t)}); no transition "
+                           "velocity")
+            elif t.keeps_simple:
+                out.append(f"the data do not support a threshold term b_jet ({_stat_text(t)}), kept as the policy "
+                           "asks")
             else:
                 out.append(f"b_jet ≠ 0: the data support a threshold term ({_stat_text(t)})")
         else:
@@ -606,10 +609,13 @@ class JetModelSelection:
         within = f"within the {self.family}"
         if isinstance(c, NestedComparison):
             if not np.isfinite(c.p_value) and c.keeps_simple:
-                out.append(f"x = y ({within}): {c.reason}")
-            elif c.keeps_simple:
+                out.append(f"{'x = y' if self.common else 'one common exponent only'} ({within}): {c.reason}")
+            elif c.keeps_simple and self.common:
                 out.append(f"x = y: the data do not tell the velocity and orifice exponents apart ({within}; "
                            f"{_stat_text(c)})")
+            elif c.keeps_simple:
+                out.append(f"the data do not tell the velocity and orifice exponents apart ({within}; "
+                           f"{_stat_text(c)}), kept separate as the policy asks")
             else:
                 out.append(f"x ≠ y: the data tell the velocity and orifice exponents apart ({within}; "
                            f"{_stat_text(c)})")
