@@ -96,8 +96,8 @@ def test_cyclone_unification_line_round_trip(tmp_path):
     # transition velocity through the file equals the reduction's Eq 4-4
     np.testing.assert_allclose(K.threshold(k, d_p=d, mu=mu), u.u0(d, mu), rtol=1e-12)
     names, cov = k.covariance_si
-    assert names == ["c_cyc", "b_cyc"]
-    np.testing.assert_allclose(cov, u.covariance, rtol=1e-12)
+    assert names == u.fitted_names  # ["c_cyc"] when the line through the origin is used
+    np.testing.assert_allclose(cov, u.fitted_covariance, rtol=1e-12)
 
 
 def test_jet_unification_line_and_bubbling_bed_round_trip(tmp_path):
