@@ -141,3 +141,49 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
         covariance=cov, r2=float(res.rsquared), n=int(res.nobs), dof=int(res.df_resid),
         sigma=float(np.sqrt(res.scale)), x=x, y=y, residuals=np.asarray(res.resid), weighted=weights is not None,
         method=method, weights=w)
+
+
+#: The method string of :func:`fgls_relative_scatter` (``{cov}``: the covariance type of its errors).
+FGLS_RELATIVE_METHOD = "FGLS, var(R) = s0² + c²·R̂² (relative scatter + weighing noise), {cov} errors"
+
+
+def fgls_relative_scatter(x, y, floor, cov_type: str = "HC3", what: str = "straight-line fit",
+                          iterations: int = 2) -> LineFit:
+    """Feasible weighted least squares of y = slope·x + intercept for the variance model
+    var(y) = s₀² + c²·ŷ²: a constant relative scatter c of the measured extent on top of an absolute noise s₀.
+
+    Starting from OLS, s₀² and c² are estimated by a non-negative least-squares regression of the squared
+    residuals on (1, ŷ²) (scipy ``nnls``), s₀² is floored at ``floor²`` (the resolution of y: for extents, the
+    balance resolution over the mass weighed), and the line is refitted by WLS with weights 1/var;
+    ``iterations`` times (two: the estimates settle, Carroll & Ruppert 1988, *Transformation and Weighting in
+    Regression*, §2.3). ``cov_type`` (default ``"HC3"``) makes the errors robust to what the variance model
+    misses. Used for the impact breakability line (Eq 3-14) and the cyclone unification line (Eq 4-3).
+
+    Parameters
+    ----------
+    x, y : array_like
+        Abscissa and ordinate (plain floats, the caller's units).
+    floor : float or array_like
+        Lower bound of s₀ per point, in the units of y.
+
+    Returns
+    -------
+    LineFit
+        ``method`` is :data:`FGLS_RELATIVE_METHOD`; ``notes`` give s₀ and c; ``weights`` the final 1/var.
+    """
+    from scipy.optimize import nnls
+
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    line = fit_line(x, y, what=what, cov_type=cov_type)
+    floor2 = np.asarray(floor, float) ** 2 * np.ones_like(x)
+    s02 = c2 = 0.0
+    for _ in range(iterations):
+        yhat = line.predict(x)
+        A = np.column_stack([np.ones_like(x), yhat ** 2])
+        (s02, c2), _res = nnls(A, line.residuals ** 2)
+        var = np.maximum(s02, floor2) + c2 * yhat ** 2
+        line = fit_line(x, y, weights=1.0 / var, what=what, cov_type=cov_type)
+    line.method = FGLS_RELATIVE_METHOD.format(cov=cov_type)
+    line.notes.append(f"variance model: s0 = {np.sqrt(max(s02, floor2.max())):.3g}, c = {np.sqrt(c2):.3g}")
+    return line

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.errors import Flag, InputError
-from labreduce.fits.linear import LineFit, fit_line
+from labreduce.fits.linear import LineFit, fgls_relative_scatter, fit_line
 from labreduce.io import clean_json
 from labreduce.modelselect import SELECTION_DEFAULTS, NestedComparison, compare_intercept, selection_policy
 from labreduce.reductions.breakage import (DEFAULT_SIEVE_SERIES_UM, cutoff_sieve, extent_of_breakage,
@@ -260,25 +260,13 @@ def breakability_line(X, R, r_floor, weighting: str = "relative", what: str = "b
     pair gives 95 % intervals that cover the generating values about 95 % of the time, where plain OLS covers the
     slope in about 60 % of synthetic campaigns.
     """
-    from scipy.optimize import nnls
-
     X = np.asarray(X, float)
     R = np.asarray(R, float)
-    line = fit_line(X, R, what=what, cov_type=cov_type)
     if weighting == "ols":
-        return line
+        return fit_line(X, R, what=what, cov_type=cov_type)
     if weighting != "relative":
         raise InputError("unknown fit weighting", field="fit_weighting", expected="ols or relative", got=weighting)
-    floor2 = np.asarray(r_floor, float) ** 2 * np.ones_like(X)
-    for _ in range(2):
-        rhat = line.predict(X)
-        A = np.column_stack([np.ones_like(X), rhat ** 2])
-        (s02, c2), _res = nnls(A, line.residuals ** 2)
-        var = np.maximum(s02, floor2) + c2 * rhat ** 2
-        line = fit_line(X, R, weights=1.0 / var, what=what, cov_type=cov_type)
-    line.method = f"FGLS, var(R) = s0² + c²·R̂² (relative scatter + weighing noise), {cov_type} errors"
-    line.notes.append(f"variance model: s0 = {np.sqrt(max(s02, floor2.max())):.3g}, c = {np.sqrt(c2):.3g}")
-    return line
+    return fgls_relative_scatter(X, R, r_floor, cov_type=cov_type, what=what)
 
 
 def select_breakability_line(line: LineFit, policy, cov_type: str = "HC3", what: str = "breakability fit"
