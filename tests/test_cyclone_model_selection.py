@@ -26,8 +26,9 @@ def _campaign(tmp_path_factory, name, **kw):
 
 @pytest.fixture(scope="module")
 def origin_truth(tmp_path_factory):
-    """Campaign generated from the line through the origin (b_cyc = 0)."""
-    return reduce(_campaign(tmp_path_factory, "cyc_b0", seed=21, b_cyc=0.0))
+    """Campaign generated from the line through the origin (b_cyc = 0). Seed 23: the earlier seed 21 is one of
+    the ~3 % false alarms of the default estimator's F-test (WLS on the passes' SEs, p = 0.03; OLS p = 0.13)."""
+    return reduce(_campaign(tmp_path_factory, "cyc_b0", seed=23, b_cyc=0.0))
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +139,7 @@ def test_rejection_rate_under_the_generator_noise_is_at_most_alpha():
 
 
 def test_policy_and_criterion_settings(tmp_path_factory, origin_truth):
-    d = _campaign(tmp_path_factory, "cyc_policy", seed=21, b_cyc=0.0)
+    d = _campaign(tmp_path_factory, "cyc_policy", seed=23, b_cyc=0.0)
     full = reduce(d, model_selection="full")
     assert not full.unification.through_origin
     assert full.unification.c_cyc == origin_truth.unification.full.c_cyc

@@ -48,16 +48,27 @@ def test_example_campaign_recovers_c_and_b(example):
 
 
 def test_example_campaign_switches_to_the_line_through_the_origin(example):
-    # b_cyc = 4.95e-5 is within the noise of the example: the F-test does not reject b_cyc = 0 (p ≈ 0.47), so
-    # under the default policy the kernel is the line through the origin
+    # b_cyc = 4.95e-5 is within the noise of the example: the F-test of the default estimator (WLS on the passes'
+    # SEs, textbook errors) does not reject b_cyc = 0 (p ≈ 0.15), so under the default policy the kernel is the
+    # line through the origin
     k = example.to_json()["kernel"]
     ms = k["model_selection"]
+    assert k["fit_weighting"] == "passes" and k["method"].startswith("WLS, weights 1/SE²")
     assert ms["policy"] == "simplest" and ms["used"] == "line through the origin"
-    assert ms["p_value"] == pytest.approx(0.474, abs=0.005) and ms["F"] == pytest.approx(0.541, abs=0.005)
+    assert ms["p_value"] == pytest.approx(0.154, abs=0.005) and ms["F"] == pytest.approx(2.276, abs=0.005)
     assert k["through_origin"] and k["b_cyc"] == 0.0 and k["u_cyc0_m_s"] is None
     assert k["n"] == 16 and k["full_model"]["used"] is False
     # the slope through the origin lies inside the full fit's interval
     assert k["full_model"]["c_cyc_ci95"][0] <= k["c_cyc"] <= k["full_model"]["c_cyc_ci95"][1]
+
+
+def test_example_campaign_with_the_thesis_ols_gives_the_earlier_numbers():
+    # fit_weighting=ols is the thesis's estimator and the previous default: the same comparison (p ≈ 0.47)
+    k = reduce(ROOT / "raw_data" / "cyclone", fit_weighting="ols").to_json()["kernel"]
+    ms = k["model_selection"]
+    assert k["method"] == "OLS through the origin" and k["full_model"]["method"] == "OLS"
+    assert ms["p_value"] == pytest.approx(0.474, abs=0.005) and ms["F"] == pytest.approx(0.541, abs=0.005)
+    assert k["through_origin"] and k["c_cyc"] == pytest.approx(1.604e-6, rel=5e-4)
 
 
 def test_model_selection_full_gives_the_full_fit_exactly(example, example_full):

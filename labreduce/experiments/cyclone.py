@@ -18,9 +18,10 @@ from labreduce.experiments import ExperimentKind, register
 from labreduce.modelselect import POLICIES, SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, row_error, find_workbooks
 from labreduce.reductions.breakage import cutoff_sieve, fragmentation_threshold, representative_size
-from labreduce.reductions.cyclone import (LUMP_EXPONENTS, THESIS_EXPONENTS, CycloneResult, chaining_differences,
-                                          fit_across_conditions, gas_density, inlet_velocity, pass_extents,
-                                          solids_loading, summarise_conditions)
+from labreduce.reductions.cyclone import (FIT_ERRORS, FIT_WEIGHTINGS, LUMP_EXPONENTS, THESIS_EXPONENTS,
+                                          CycloneResult, chaining_differences, fit_across_conditions, gas_density,
+                                          inlet_velocity, pass_extents, solids_loading, summarise_conditions,
+                                          unification_errors)
 
 #: Cyclone geometry of thesis Table 6-4 ("Cyclone (Figure 4-4)"), metres. The inlet pipe is 0.33 m in the Ch.4
 #: text and 0.35 m in Table 6-4; the template keeps the table's value.
@@ -36,6 +37,9 @@ DEFAULT_SETTINGS = {
     "power_law_method": "joint",  # which exponents `power_law` reports: joint | one_variable
     "min_passes": 3,  # passes left after exclusions for a test to enter the fits
     "velocity_rtol": 0.05,  # given and computed velocity / loading may differ by this before a warning
+    "fit_weighting": "passes",  # estimator of the unification line: passes (WLS on the SE of each mean, see
+    # benchmarks/cyclone_unification.py) | ols (the thesis) | relative (FGLS)
+    "fit_errors": "auto",  # its errors: auto (textbook for ols and passes, HC3 for relative) | nonrobust | HC3
     **SELECTION_DEFAULTS,  # issue 8: the unification line through the origin unless the data reject it
 }
 
@@ -47,12 +51,17 @@ SETTING_MEANINGS = {
     "power_law_method": "which power-law exponents are reported as the result (joint or one_variable)",
     "min_passes": "passes remaining after exclusions for a test to enter the fits",
     "velocity_rtol": "relative difference between a given and a computed velocity/loading before a warning",
+    "fit_weighting": "estimator of the unification line: passes (default; WLS with 1/SE² of each test's mean over "
+                     "its passes), ols (the thesis's) or relative (FGLS for var(R) = s0² + c²R̂², as the impact kind)",
+    "fit_errors": "standard errors of the unification line and its intercept test: auto (textbook for ols and "
+                  "passes, HC3 for relative), nonrobust or HC3 (robust Wald F-test of the intercept)",
     **SELECTION_MEANINGS,
 }
 
 _SETTING_TYPES = {"balance_resolution_g": float, "chain_tolerance_g": float, "breakability_m2_J": float,
                   "representative_size": str, "power_law_method": str, "min_passes": int, "velocity_rtol": float,
-                  "model_selection": str, "selection_criterion": str, "selection_alpha": float}
+                  "model_selection": str, "selection_criterion": str, "selection_alpha": float,
+                  "fit_weighting": str, "fit_errors": str}
 
 INSTRUCTIONS = """
 Cyclone multi-pass attrition tests (thesis Chapter 4). One row per test in sheet 'conditions', one row per pass in
@@ -68,7 +77,8 @@ Sheet 'cyclone' (optional): the geometry, default thesis Table 6-4. Sheet 'setti
 balance_resolution_g (1e-4), chain_tolerance_g (10 x resolution), breakability_m2_J (2.69e-5), representative_size
 (arithmetic|geometric), power_law_method (joint|one_variable), min_passes (3), model_selection (simplest: the
 unification line through the origin unless the data reject it | full: always the line with intercept b_cyc),
-selection_criterion (F|aicc), selection_alpha (0.05).
+selection_criterion (F|aicc), selection_alpha (0.05), fit_weighting (passes|ols|relative: the estimator of the
+unification line, default passes), fit_errors (auto|nonrobust|HC3).
 Sheet 'schumann' (optional): cumulative undersize of debris or product against size, per series, for the Schumann
 plot of cyclone debris against single-particle debris.
 Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce reduce cyclone PATH
@@ -177,6 +187,10 @@ def _book_settings(book, settings: dict, flags: list[Flag]) -> dict:
     for k in ("balance_resolution_g", "breakability_m2_J"):
         if not st[k] > 0:
             raise InputError("bad setting value", field=k, expected="a positive number", got=st[k])
+    st["fit_weighting"] = str(st["fit_weighting"]).strip().lower()
+    err = str(st["fit_errors"]).strip().lower()
+    st["fit_errors"] = "HC3" if err == "hc3" else err
+    unification_errors(st["fit_weighting"], st["fit_errors"])  # InputError naming fit_weighting / fit_errors
     pol = selection_policy(st)  # InputError naming model_selection / selection_criterion / selection_alpha
     st.update(model_selection=pol.mode, selection_criterion=pol.criterion, selection_alpha=pol.alpha)
     if st["chain_tolerance_g"] is None:
@@ -418,7 +432,7 @@ def reduce(path: Path, **settings) -> CycloneResult:
     st = sts[0]
     for other in sts[1:]:
         for k in ("breakability_m2_J", "representative_size", "power_law_method", "model_selection",
-                  "selection_criterion", "selection_alpha"):
+                  "selection_criterion", "selection_alpha", "fit_weighting", "fit_errors"):
             if other[k] != st[k]:
                 flags.append(Flag("settings", k, f"workbooks disagree on {k} ({st[k]} and {other[k]}); the first "
                                   "workbook's value is used for the pooled fits"))
@@ -436,7 +450,11 @@ def reduce(path: Path, **settings) -> CycloneResult:
             flags.append(Flag("excluded", f"test {r.test_id}", f"left out of the power laws and the unification "
                               f"line: fewer than {st['min_passes']} passes above the balance resolution",
                               level="info"))
-    one, joint, uni = fit_across_conditions(summary, st["breakability_m2_J"], flags, selection_policy(st))
+    one, joint, uni = fit_across_conditions(summary, st["breakability_m2_J"], flags, selection_policy(st),
+                                            weighting=st["fit_weighting"],
+                                            cov_type=unification_errors(st["fit_weighting"], st["fit_errors"]),
+                                            r_floor=_mean_extent_resolution(passes_df, summary,
+                                                                            st["balance_resolution_g"]))
     sch_df = pd.concat(sch, ignore_index=True) if sch else None
     result = CycloneResult(kind="cyclone", files=sorted(set(Path(x) for x in raw_files)), flags=flags,
                            settings={k: st[k] for k in DEFAULT_SETTINGS}, passes=passes_df, conditions=summary,
@@ -446,6 +464,15 @@ def reduce(path: Path, **settings) -> CycloneResult:
                            geometry=geoms[0],
                            material=str(pd.Series(conditions["material"]).mode().iloc[0]))
     return result
+
+
+def _mean_extent_resolution(passes: pd.DataFrame, summary: pd.DataFrame, resolution_g: float) -> float:
+    """Resolution of a test's mean extent: the balance resolution over the charge (the median first-pass feed),
+    over √(median number of passes used) [-]: the floor of each mean's SE (fit_weighting=passes) and of s₀ in the
+    FGLS variance model (fit_weighting=relative)."""
+    first = passes.sort_values("pass_no").groupby("test_id")["m_feed_g"].first()
+    n_used = (summary["n_passes"] - summary["excluded_passes"].map(len)).clip(lower=1)
+    return float(resolution_g / np.median(first.to_numpy(float)) / np.sqrt(np.median(n_used)))
 
 
 # ------------------------------------------------------------------------------------------------ figures
@@ -624,6 +651,24 @@ _CAPTIONS = {
 }
 
 
+def _estimator_sentence(st: dict) -> str:
+    """The estimator of the unification line (settings fit_weighting, fit_errors) in words, for the Methods."""
+    from labreduce.reductions.cyclone import unification_errors
+
+    cov = unification_errors(st["fit_weighting"], st["fit_errors"])
+    errs = ("heteroscedasticity-robust HC3 errors, the intercept tested by the HC3 Wald F-test" if cov == "HC3"
+            else "textbook errors, the intercept tested by the nested F-test on the same weights")
+    what = {"ols": "ordinary least squares, as the thesis (every test weighted alike)",
+            "passes": "weighted least squares with weights 1/SE² of each test's mean over its passes (the SE from "
+                      "the scatter about the test's trend; the scatter of the means grows with R, so unweighted "
+                      "least squares lets the largest R dominate)",
+            "relative": "feasible weighted least squares for a relative scatter, var(R) = s₀² + c²R̂² (as the "
+                        "impact breakability line)"}[st["fit_weighting"]]
+    return (f"The unification line is fitted by {what}, with {errs} (settings fit_weighting = "
+            f"{st['fit_weighting']}, fit_errors = {st['fit_errors']}; benchmarks/cyclone_unification.py compares "
+            "the estimators).")
+
+
 def _selection_sentence(ks: dict, fn) -> str:
     """The nested comparison of the unification line in words: which line the kernel uses and why."""
     ms = ks.get("model_selection")
@@ -659,11 +704,12 @@ def _kernel_blocks(result: CycloneResult, ks: dict, fn, Paragraph, Table) -> lis
              f"{fn(ks['c_cyc_ci95'][1])})")
     if ks["through_origin"]:
         blocks.append(Paragraph(f"Kernel: R = c_cyc X through the origin, {cpart}; b_cyc = 0 (model selection); "
-                                f"R² = {fn(ks['r2'])}, n = {ks['n']}. {thesis}"))
+                                f"R² = {fn(ks['r2'])}, n = {ks['n']}; fitted by {ks['method']}. {thesis}"))
     else:
         blocks.append(Paragraph(
             f"Kernel: R = c_cyc X − b_cyc, {cpart}; b_cyc = {fn(ks['b_cyc'])} ± {fn(ks['b_cyc_se'])} (95 %: "
-            f"{fn(ks['b_cyc_ci95'][0])} … {fn(ks['b_cyc_ci95'][1])}); R² = {fn(ks['r2'])}, n = {ks['n']}. {thesis}"))
+            f"{fn(ks['b_cyc_ci95'][0])} … {fn(ks['b_cyc_ci95'][1])}); R² = {fn(ks['r2'])}, n = {ks['n']}; fitted by "
+            f"{ks['method']}. {thesis}"))
     sentence = _selection_sentence(ks, fn)
     if sentence:
         blocks.append(Paragraph(sentence))
@@ -712,7 +758,8 @@ def cyclone_report_sections(result: CycloneResult) -> list:
                   + (f"(nested F-test at α = {fn(st['selection_alpha'])}" if st["selection_criterion"] == "F"
                      else "(AICc lower by more than 2 for the line with intercept")
                   + f"; setting model_selection = {st['model_selection']}"
-                  + (", the line with intercept always used)." if st["model_selection"] == "full" else ").")),
+                  + (", the line with intercept always used)." if st["model_selection"] == "full" else ").")
+                  + " " + _estimator_sentence(st)),
         Paragraph(f"The chaining check compares each pass's feed with the previous pass's mother mass: a difference "
                   f"above the balance resolution ({fn(st['balance_resolution_g'])} g) is a warning, a feed larger "
                   f"than the previous mother mass by more than {fn(st['chain_tolerance_g'])} g an error. Passes whose "
@@ -997,6 +1044,12 @@ def _add_arguments(p):
     p.add_argument("--breakability", type=float, help="αH/K_c² in m²/J (default 2.69e-5, Table 3-3)")
     p.add_argument("--size", choices=("arithmetic", "geometric"), help="representative size of a cut")
     p.add_argument("--power-law", choices=("joint", "one_variable"), help="which exponents are the result")
+    p.add_argument("--fit-weighting", choices=FIT_WEIGHTINGS,
+                   help="estimator of the unification line: passes (default; WLS with the SE of each test's mean), "
+                        "ols (the thesis's) or relative (FGLS for a relative scatter of R)")
+    p.add_argument("--fit-errors", choices=FIT_ERRORS,
+                   help="errors of the unification line: auto (textbook for ols and passes, HC3 for relative), "
+                        "nonrobust or HC3")
     p.add_argument("--model-selection", choices=POLICIES,
                    help="simplest (default): the unification line through the origin (b_cyc = 0) unless an F-test "
                         "rejects it; full: always the line with intercept (the thesis's Eq 4-3 fit)")
@@ -1006,7 +1059,8 @@ def _settings_from_args(args) -> dict:
     s = {}
     for attr, key in (("resolution_g", "balance_resolution_g"), ("chain_tolerance_g", "chain_tolerance_g"),
                       ("breakability", "breakability_m2_J"), ("size", "representative_size"),
-                      ("power_law", "power_law_method"), ("model_selection", "model_selection")):
+                      ("power_law", "power_law_method"), ("model_selection", "model_selection"),
+                      ("fit_weighting", "fit_weighting"), ("fit_errors", "fit_errors")):
         v = getattr(args, attr, None)
         if v is not None:
             s[key] = v

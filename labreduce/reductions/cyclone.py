@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.errors import Flag, InputError
-from labreduce.fits.linear import LineFit, fit_line
+from labreduce.fits.linear import LineFit, fgls_relative_scatter, fit_line
 from labreduce.fits.powerlaw import PowerLawFit, fit_power_law_loglinear
 from labreduce.modelselect import NestedComparison, SelectionPolicy, compare_intercept
 from labreduce.physics.cyclone import lumped_group, transition_velocity
@@ -26,6 +26,13 @@ R_GAS = 8.314462618
 
 #: Exponents of the lumped group of Fig 4-13 / Eq 4-3: u³, d_p⁻¹, μ^−0.2 (the rounded Table 4-2 indices).
 LUMP_EXPONENTS = {"u": 3.0, "d": -1.0, "mu": -0.2}
+
+#: Estimators of the unification line (setting ``fit_weighting``): the thesis's OLS; WLS with the variance of each
+#: test's mean over its passes; FGLS for a relative scatter of R (as the impact breakability line).
+FIT_WEIGHTINGS = ("ols", "passes", "relative")
+#: Standard errors of the unification line (setting ``fit_errors``); "auto": the estimator's own (see
+#: :func:`unification_errors`).
+FIT_ERRORS = ("auto", "nonrobust", "HC3")
 
 #: Table 4-2 (this work, washed F-CLC): one-variable power indices.
 THESIS_EXPONENTS = {"u": 2.75, "mu": -0.21, "d": -0.87}
@@ -141,6 +148,30 @@ def pass_trend(pass_no, R, segment=None) -> LineFit | SegmentedTrend | None:
     return SegmentedTrend(slope=b, slope_se=se, slope_ci=(b - t * se, b + t * se),
                           intercepts={lv: float(res.params[i + 1]) for i, lv in enumerate(levels)}, segments=seg,
                           x=x, n=len(x))
+
+
+def mean_extent_se(pass_no, R, trend=None) -> float:
+    """Standard error of a test's mean extent over its passes, from the scatter of R about the test's trend line.
+
+    SE² = s² / n with s² = Σ(R_n − R̂_n)² / (n − p), R̂_n the linear trend over passes (one line, or parallel lines
+    per wall-cleaning segment; p its parameters): the decline over passes (thesis §4.2.4.1) is not noise, so the
+    variance of the mean over n passes is that of the scatter about the trend. Without a trend (fewer than three
+    passes) the plain sample variance; NaN below two passes. Used as the known variance of each test's mean by
+    the ``fit_weighting=passes`` unification line.
+    """
+    x = np.asarray(pass_no, float)
+    y = np.asarray(R, float)
+    n = len(y)
+    if trend is None:
+        return float(np.std(y, ddof=1) / np.sqrt(n)) if n >= 2 else float("nan")
+    if isinstance(trend, SegmentedTrend):
+        resid = y - trend.slope * x - np.array([trend.intercepts[s] for s in trend.segments])
+        dof = n - 1 - len(trend.intercepts)
+    else:
+        resid, dof = trend.residuals, trend.dof
+    if dof < 1:
+        return float(np.std(y, ddof=1) / np.sqrt(n)) if n >= 2 else float("nan")
+    return float(np.sqrt(np.sum(resid ** 2) / dof / n))
 
 
 def _levels(values, rtol=0.03) -> np.ndarray:
@@ -274,6 +305,13 @@ class UnificationFit:
     full: "UnificationFit | None" = None  # the line with intercept, when this one is the simpler one kept
     selection: NestedComparison | None = None
     policy: str = "full"
+    weighting: str = "ols"  # setting fit_weighting: ols | passes | relative
+    cov_type: str = "nonrobust"  # the errors of the line and of the intercept test (HC3: robust Wald F)
+
+    @property
+    def method(self) -> str:
+        """The estimator that fitted the line, in words (e.g. "OLS", "FGLS, var(R) = s0² + c²·R̂² ..., HC3 errors")."""
+        return self.line.method
 
     @property
     def through_origin(self) -> bool:
@@ -344,14 +382,14 @@ class UnificationFit:
         if self.through_origin:
             head = [
                 "[[Cyclone unification line R = c_cyc X (through the origin: b_cyc = 0, no transition velocity)]]",
-                f"    n = {self.line.n}, R² = {self.line.r2:.4f}",
+                f"    {self.method}; n = {self.line.n}, R² = {self.line.r2:.4f}",
                 f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
                 f"{self.c_cyc_ci[1]:.4g})",
                 f"    b_cyc = 0 (model selection: {self.selection.reason if self.selection else 'fixed'})"]
         else:
             head = [
                 "[[Cyclone unification line R = c_cyc X - b_cyc]]",
-                f"    n = {self.line.n}, R² = {self.line.r2:.4f}",
+                f"    {self.method}; n = {self.line.n}, R² = {self.line.r2:.4f}",
                 f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
                 f"{self.c_cyc_ci[1]:.4g})",
                 f"    b_cyc = {self.b_cyc:.4g} ± {self.b_cyc_se:.2g}  (95 %: {self.b_cyc_ci[0]:.4g} .. "
@@ -387,25 +425,93 @@ def _unification_from_line(line: LineFit, breakability: float, exponents: dict) 
                           breakability=breakability, exponents=dict(exponents), line=line)
 
 
-def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS,
-                    through_origin: bool = False) -> UnificationFit:
-    """Fit R = c_cyc X − b_cyc with X = αH/K_c² u^e_u d_p^e_d μ^e_μ (Fig 4-13, Eq 4-3; SI inputs, d_p in m), OLS.
+def unification_errors(weighting: str, errors: str = "auto") -> str:
+    """The covariance type of the unification line's errors for setting ``fit_errors`` (statsmodels name).
 
-    ``through_origin=True`` fits the nested line R = c_cyc X (b_cyc = 0, no transition velocity). This function
-    fits what it is asked; :func:`select_unification` decides between the two.
+    ``"auto"`` gives each estimator its own: OLS the textbook errors (the thesis's numbers); WLS on the passes'
+    SEs the textbook errors too (its weights come from replicate scatter and the residual scale is re-estimated:
+    95 % intervals cover c_cyc and b_cyc in 96 % of synthetic campaigns, benchmarks/cyclone_unification.py);
+    FGLS the heteroscedasticity-robust HC3 errors (MacKinnon & White 1985), as the impact kind pairs them.
+    Raises InputError naming the setting for unknown values.
+    """
+    if weighting not in FIT_WEIGHTINGS:
+        raise InputError("unknown fit weighting of the unification line", field="fit_weighting",
+                         expected=" or ".join(FIT_WEIGHTINGS), got=weighting)
+    if errors not in FIT_ERRORS:
+        raise InputError("unknown error type of the unification line", field="fit_errors",
+                         expected=" or ".join(FIT_ERRORS), got=errors)
+    if errors == "auto":
+        return "HC3" if weighting == "relative" else "nonrobust"
+    return errors
+
+
+def unification_line(X, R, weighting: str = "ols", cov_type: str = "nonrobust", R_se=None, r_floor=0.0,
+                     through_origin: bool = False) -> LineFit:
+    """The straight line R = c X + intercept through the tests' mean extents, by the estimator ``weighting``.
+
+    ``"ols"``: ordinary least squares (the thesis, Fig 4-13). ``"passes"``: WLS with weights 1/SE² of each test's
+    mean over its passes (``R_se``, :func:`mean_extent_se`, floored at ``r_floor``): the measured part of the
+    variance, which grows with R; the residual scale is re-estimated, so only the shape of the variance is taken
+    from the passes.
+    ``"relative"``: FGLS for var(R) = s₀² + c²·R̂², s₀ floored at ``r_floor``
+    (:func:`labreduce.fits.linear.fgls_relative_scatter`, the impact kind's estimator). ``through_origin``: the
+    nested line R = c X with the same weights (for FGLS, the variance model of the line with intercept).
+    """
+    what = "cyclone unification line (R against the lumped group)"
+    X = np.asarray(X, float)
+    R = np.asarray(R, float)
+    if weighting == "ols":
+        line = fit_line(X, R, what=what, cov_type=cov_type, through_origin=through_origin)
+        if cov_type != "nonrobust":
+            line.method = f"OLS, {cov_type} errors" + (", through the origin" if through_origin else "")
+        return line
+    if weighting == "passes":
+        se = np.asarray(R_se, float) if R_se is not None else np.full(len(R), np.nan)
+        if se.shape != R.shape or not np.all(np.isfinite(se) & (se > 0)):
+            raise InputError(f"{what}: fit_weighting=passes needs a positive standard error of every test's mean "
+                             "R (at least two passes each)", field="fit_weighting",
+                             expected="finite SE > 0 per test, or fit_weighting=ols/relative")
+        se = np.maximum(se, r_floor)  # a test with few passes cannot claim a mean finer than the balance reads
+        line = fit_line(X, R, weights=1.0 / se ** 2, what=what, cov_type=cov_type, through_origin=through_origin)
+        line.method = (f"WLS, weights 1/SE² of each test's mean over its passes, {cov_type} errors"
+                       + (", through the origin" if through_origin else ""))
+        return line
+    if weighting == "relative":
+        line = fgls_relative_scatter(X, R, r_floor, cov_type=cov_type, what=what)
+        if not through_origin:
+            return line
+        line0 = fit_line(X, R, weights=line.weights, what=what, cov_type=cov_type, through_origin=True)
+        line0.method, line0.notes = f"{line.method}, through the origin", list(line.notes)
+        return line0
+    raise InputError("unknown fit weighting of the unification line", field="fit_weighting",
+                     expected=" or ".join(FIT_WEIGHTINGS), got=weighting)
+
+
+def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS,
+                    through_origin: bool = False, weighting: str = "ols", cov_type: str = "nonrobust",
+                    R_se=None, r_floor=0.0) -> UnificationFit:
+    """Fit R = c_cyc X − b_cyc with X = αH/K_c² u^e_u d_p^e_d μ^e_μ (Fig 4-13, Eq 4-3; SI inputs, d_p in m).
+
+    ``weighting`` / ``cov_type`` choose the estimator and its errors (:func:`unification_line`; default OLS with
+    textbook errors, the thesis's fit); ``R_se`` are the SEs of the means (for ``"passes"``), ``r_floor`` the
+    resolution of R (for ``"relative"``). ``through_origin=True`` fits the nested line R = c_cyc X (b_cyc = 0, no
+    transition velocity). This function fits what it is asked; :func:`select_unification` decides between the two.
     """
     X = lumped_abscissa(u, d_p, mu, breakability, exponents)
-    line = fit_line(X, R, what="cyclone unification line (R against the lumped group)",
-                    through_origin=through_origin)
-    return _unification_from_line(line, breakability, exponents)
+    line = unification_line(X, R, weighting, cov_type, R_se=R_se, r_floor=r_floor, through_origin=through_origin)
+    fit = _unification_from_line(line, breakability, exponents)
+    fit.weighting, fit.cov_type = weighting, cov_type
+    return fit
 
 
 def select_unification(full: UnificationFit, policy: SelectionPolicy) -> UnificationFit:
     """Keep the simplest unification line the data do not reject (issue 8): the line with intercept (Eq 4-3
     with −b_cyc, Fig 4-13) against the line through the origin, R = c_cyc X.
 
-    The comparison (:func:`labreduce.modelselect.compare_intercept`, nested F-test or AICc) uses the residuals
-    and weights of ``full`` (OLS today). Returns the line through the origin, carrying ``full``, when
+    The comparison (:func:`labreduce.modelselect.compare_intercept`, nested F-test or AICc) uses the residuals,
+    weights and errors of ``full`` (its estimator, ``full.weighting``): with robust errors (HC3) the F statistic
+    is the robust Wald one, (b_cyc / se_HC3)², so the test agrees with the interval of b_cyc the fit reports.
+    Returns the line through the origin (refitted with the same weights and errors), carrying ``full``, when
     ``policy.choose`` says so, else ``full``; both carry the comparison. A line through the origin means no
     transition velocity: attrition at any gas velocity.
     """
@@ -413,16 +519,20 @@ def select_unification(full: UnificationFit, policy: SelectionPolicy) -> Unifica
     w = ln.weights if ln.weighted else None
     try:
         cmp = compare_intercept(ln.x, ln.y, weights=w, criterion=policy.criterion, alpha=policy.alpha,
-                                what="cyclone unification line")
+                                what="cyclone unification line", cov_type=full.cov_type)
     except InputError:
         return full  # fit_line refused the same data first; nothing to compare
     full.selection, full.policy = cmp, policy.mode
     if not policy.choose(cmp):
         return full
     line0 = fit_line(ln.x, ln.y, weights=w, what="cyclone unification line (R against the lumped group)",
-                     through_origin=True)
+                     cov_type=full.cov_type, through_origin=True)
+    if ln.method != "OLS":
+        line0.method = f"{ln.method}, through the origin"
+    line0.notes = list(ln.notes) + [f"intercept dropped: {cmp.reason}"]
     kept = _unification_from_line(line0, full.breakability, full.exponents)
     kept.full, kept.selection, kept.policy = full, cmp, policy.mode
+    kept.weighting, kept.cov_type = full.weighting, full.cov_type
     return kept
 
 
@@ -556,6 +666,7 @@ class CycloneResult(ReductionResult):
         doc = {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": u.b_cyc_se,
                "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": list(u.b_cyc_ci), "r2": u.line.r2, "n": u.line.n,
                "alpha_H_Kc2": u.breakability, "exponents": u.exponents, "through_origin": u.through_origin,
+               "method": u.method, "fit_weighting": u.weighting, "fit_errors": u.cov_type,
                "b_cyc_source": (f"model selection ({u.selection.reason})" if u.through_origin and u.selection
                                 else "fit"),
                "u_cyc0_m_s": u0, "u_cyc0_ci95_m_s": u0ci,
@@ -573,7 +684,8 @@ class CycloneResult(ReductionResult):
         fu0, fu0ci = self._u0_table(f)
         doc["full_model"] = {"c_cyc": f.c_cyc, "b_cyc": f.b_cyc, "c_cyc_se": f.c_cyc_se, "b_cyc_se": f.b_cyc_se,
                              "c_cyc_ci95": list(f.c_cyc_ci), "b_cyc_ci95": list(f.b_cyc_ci), "r2": f.line.r2,
-                             "n": f.line.n, "covariance": f.covariance.tolist(), "u_cyc0_m_s": fu0,
+                             "n": f.line.n, "method": f.method, "covariance": f.covariance.tolist(),
+                             "u_cyc0_m_s": fu0,
                              "u_cyc0_ci95_m_s": fu0ci, "used": not u.through_origin}
         return doc
 
@@ -582,7 +694,7 @@ class CycloneResult(ReductionResult):
         conds = []
         for r in self.conditions.to_dict("records"):
             conds.append({k: r[k] for k in ("test_id", "material", "d_um", "feed_lo_um", "feed_hi_um", "cutoff_um",
-                                           "gas_velocity_m_s", "solids_loading", "n_passes", "R_mean",
+                                           "gas_velocity_m_s", "solids_loading", "n_passes", "R_mean", "R_mean_se",
                                            "R_minus_mean", "R_plus_mean", "R_trend_per_pass", "R_trend_se",
                                            "R_trend_ci95", "excluded_passes", "in_fits", "source")})
         return {"kind": self.kind, "material": self.material, "settings": self.settings,
@@ -685,7 +797,7 @@ class CycloneResult(ReductionResult):
                        "unit": "dimensionless"}},
             "source": "fit",
             "notes": (f"Straight line of the 20-pass mean R against X = alphaH/Kc^2 u^3/(d_p mu^0.2) over "
-                      f"{u.line.n} conditions (R² = {u.line.r2:.3f}); "
+                      f"{u.line.n} conditions (R² = {u.line.r2:.3f}), fitted by {u.method}; "
                       + (f"through the origin: the data do not support an intercept ({u.selection.reason}), "
                          "b_cyc = 0 and there is no transition velocity (model_selection=full gives the line with "
                          "intercept)" if u.through_origin else
@@ -723,7 +835,8 @@ def summarise_conditions(passes: pd.DataFrame, conditions: pd.DataFrame, min_pas
     """Mean R and trend per test from the reduced passes.
 
     R_mean is the arithmetic mean of R over the passes not excluded (thesis §4.2.4.4: "the average extents of
-    attrition, out of 20 passes"); a test takes part in the fits when at least ``min_passes`` passes remain.
+    attrition, out of 20 passes"), R_mean_se its standard error from the scatter about the trend
+    (:func:`mean_extent_se`); a test takes part in the fits when at least ``min_passes`` passes remain.
     """
     rows, trends = [], {}
     for c in conditions.to_dict("records"):
@@ -735,6 +848,7 @@ def summarise_conditions(passes: pd.DataFrame, conditions: pd.DataFrame, min_pas
         tr = pass_trend(use["pass_no"], use["R"], seg) if len(use) >= 3 else None
         trends[c["test_id"]] = tr
         rows.append({**c, "n_passes": int(len(p)), "R_mean": float(use["R"].mean()),
+                     "R_mean_se": mean_extent_se(use["pass_no"], use["R"], tr),
                      "R_minus_mean": float(use["R_minus"].mean()), "R_plus_mean": float(use["R_plus"].mean()),
                      "R_trend_per_pass": tr.slope if tr else np.nan, "R_trend_se": tr.slope_se if tr else np.nan,
                      "R_trend_ci95": list(tr.slope_ci) if tr else [np.nan, np.nan],
@@ -743,11 +857,14 @@ def summarise_conditions(passes: pd.DataFrame, conditions: pd.DataFrame, min_pas
 
 
 def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[Flag],
-                          policy: SelectionPolicy | None = None):
+                          policy: SelectionPolicy | None = None, weighting: str = "ols",
+                          cov_type: str = "nonrobust", r_floor: float = 0.0):
     """One-variable indices, joint power law and unification line over the tests in fits.
 
-    The unification line is the simplest one the data do not reject under ``policy`` (default: the package
-    default, ``model_selection=simplest``, F-test at 0.05; see :func:`select_unification`)."""
+    The unification line is fitted by ``weighting`` with ``cov_type`` errors (:func:`unification_line`; the
+    column ``R_mean_se`` gives the SEs for ``"passes"``, ``r_floor`` the resolution of R for ``"relative"``) and
+    is the simplest one the data do not reject under ``policy`` (default: the package default,
+    ``model_selection=simplest``, F-test at 0.05; see :func:`select_unification`)."""
     c = conds[conds["in_fits"]]
     if len(c) < 3:
         flags.append(Flag("fit", "power laws and unification line", f"{len(c)} test(s) in the fits; at least 3 "
@@ -775,7 +892,8 @@ def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[
         flags.append(Flag("fit", "joint power law", f"not fitted: {e.message}", level="info"))
     uni = None
     try:
-        uni = unification_fit(R, u, d, mu, breakability)
+        uni = unification_fit(R, u, d, mu, breakability, weighting=weighting, cov_type=cov_type,
+                              R_se=c["R_mean_se"].to_numpy(float) if "R_mean_se" in c else None, r_floor=r_floor)
     except InputError as e:
         flags.append(Flag("fit_not_identified", "unification line", f"not fitted: {e.message}", level="error"))
     if uni is not None:
