@@ -301,3 +301,23 @@ def test_workbook_settings_sheet_reaches_the_policy(tmp_path):
                                                                   "value": [mode, "false"]})})
         r = jet.reduce(book.parent).experiments[0]
         assert r.settings["model_selection"] == mode and r.unification.through_origin is origin
+
+
+def test_one_orifice_size_gives_no_fitted_jet_kernel(tmp_path_factory):
+    """With one orifice the data cannot identify y: x = y would be an assumption, so no jet kernel is fitted unless
+    the exponents are given (then they are exported as a setting, not as a model-selection result)."""
+    from labreduce.experiments import jet
+
+    g = _generator()
+    g.SCHEDULE = [s if s[2] in (None, 5.0) else (s[0], 30.0 if s[2] == 4.0 else 36.0, 5.0, s[3]) for s in g.SCHEDULE]
+    d = tmp_path_factory.mktemp("one_orifice")
+    g.write(d, 5)
+    r = jet.reduce(d, sensitivity=False)
+    assert any(f.kind == "not_fitted" and f.where == "unification" and "one orifice size" in f.message
+               for f in r.flags)
+    assert [k["type"] for k in r.kernels()] == ["bubbling_bed"]
+    given = jet.reduce(d, sensitivity=False, exponents="2,1.7")
+    (k,) = [k for k in given.kernels() if k["type"] == "jet"]
+    assert (k["parameters"]["x"]["value"], k["parameters"]["y"]["value"]) == (2.0, 1.7)
+    assert k["parameters"]["y"]["source"] == "setting (exponents)"
+    assert k["validity"]["d_or"]["min"] == k["validity"]["d_or"]["max"] == 5.0

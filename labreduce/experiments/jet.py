@@ -896,7 +896,11 @@ def kernels(r: JetResult) -> list[dict]:
             why = sel.threshold.reason if sel is not None and hasattr(sel.threshold, "reason") else "no intercept"
             params["b_jet"] = {"value": 0.0, "unit": "1/s", "source": f"model selection ({why})"}
             covariance = {"names": ["c_jet"], "matrix": [[float(cov[1, 1])]]}
-        if sel is not None and sel.common:
+        from labreduce.reductions.jet import _exponents_fitted
+
+        if not _exponents_fitted(r.settings):
+            params["x"]["source"] = params["y"]["source"] = "setting (exponents)"
+        elif sel is not None and sel.common:
             src = f"model selection (x = y: {sel.common_exponent.reason})"
             params["x"]["source"] = params["y"]["source"] = src
         d_ref = float(jt["d_or_m"].max())

@@ -1033,6 +1033,13 @@ def reduce_jet_tables(weighings: pd.DataFrame, setup: Setup, settings: dict, fil
                               f"{sel.used} is used (model_selection=full gives the thesis's full form)",
                               level="info"))
         x, y = _unification_exponents(st, fits, flags)
+        single = [v for v, c in (("jet velocity", "u_jet_m_s"), ("orifice size", "d_or_m")) if good[c].nunique() < 2]
+        if x is not None and single and _exponents_fitted(st):
+            # one level of a variable leaves its exponent unidentified: x = y would be an assumption, not a fit
+            flags.append(Flag("not_fitted", "unification", f"one {single[0]} only: its exponent is not identified "
+                              "by the data, so no unification line or jet kernel is fitted; give the exponents with "
+                              "the setting exponents=x,y (the thesis's 2,1.7)", level="warning"))
+            x = y = None
         through_origin = (not sel.with_threshold) if intercept is None else not intercept
         if x is not None:
             if setup.alpha_H_Kc2 is None:
@@ -1123,6 +1130,11 @@ def _cond_text(rec) -> str:
     if rec["phase"] == "porous":
         return "porous base"
     return f"jet {rec['u_jet_m_s']:g} m/s, {rec['d_or_mm']:g} mm"
+
+
+def _exponents_fitted(st: dict) -> bool:
+    e = st["exponents"]
+    return isinstance(e, str) and e.strip().lower() == "fit"
 
 
 def _unification_exponents(st: dict, fits: dict, flags: list[Flag]):
