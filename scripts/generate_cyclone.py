@@ -8,6 +8,10 @@ resolution as the thesis observed. Fixed seed, so reruns give the same numbers. 
 synthetic_campaign for the model.
 
     python scripts/generate_cyclone.py [--out raw_data/cyclone] [--seed 4] [--model line|power]
+                                       [--c-cyc 1.67e-6] [--b-cyc 4.95e-5]
+
+--b-cyc 0 generates a campaign from the line through the origin (the nested model of the unification line's
+intercept test; benchmarks/cyclone_unification.py draws such campaigns in memory).
 """
 import argparse
 from pathlib import Path
@@ -20,8 +24,11 @@ def main():
     p.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "raw_data" / "cyclone"))
     p.add_argument("--seed", type=int, default=4)
     p.add_argument("--model", choices=("line", "power"), default="line")
+    p.add_argument("--c-cyc", type=float, default=1.67e-6, help="slope of the generating line [kg s/m²] (Table 6-4)")
+    p.add_argument("--b-cyc", type=float, default=4.95e-5, help="intercept magnitude of the generating line [-] "
+                   "(Table 6-4; 0: the line through the origin)")
     a = p.parse_args()
-    for f in write_synthetic_campaign(Path(a.out), seed=a.seed, model=a.model):
+    for f in write_synthetic_campaign(Path(a.out), seed=a.seed, model=a.model, c_cyc=a.c_cyc, b_cyc=a.b_cyc):
         print(f"wrote {f}")
 
 
