@@ -290,6 +290,9 @@ class UnificationFit:
     When the model selection (issue 8) dropped the intercept, the line runs through the origin (``b_cyc = 0``,
     ``line.through_origin``), ``full`` holds the line with intercept it was compared with, and ``selection`` the
     :class:`~labreduce.modelselect.NestedComparison`; ``policy`` is the ``model_selection`` mode.
+
+    ``weighting`` and ``cov_type`` name the estimator and its errors (settings ``fit_weighting``, ``fit_errors``;
+    :func:`unification_line`), :attr:`method` says it in words; the intercept test used the same weights and errors.
     """
 
     c_cyc: float
