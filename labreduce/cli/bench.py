@@ -111,7 +111,9 @@ def register(subparsers) -> None:
                                 "jet/cyclone power-law estimators (Monte Carlo)"),
                                ("steady", "steady_state_detection.py", "steady-state criterion false/missed rates"),
                                ("selection", "model_selection.py",
-                                "nested-model choice (impact intercept): false alarms, power, prediction error")):
+                                "nested-model choice (impact intercept): false alarms, power, prediction error"),
+                               ("cyclone-line", "cyclone_unification.py",
+                                "cyclone unification-line estimators: bias, coverage, intercept-test rates")):
         b = sub.add_parser(name, help=what)
         b.add_argument("--quick", action="store_true", help="fewer repeats")
         b.set_defaults(func=_script(script))
