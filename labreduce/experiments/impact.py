@@ -333,7 +333,7 @@ def _report_sections(self: ImpactResult) -> list:
     sel = _selection_table(self)
     if sel is not None:
         results.blocks.append(Table("Is the intercept b_sp needed? Line through the origin against the line with "
-                                    "intercept, on the fit's weights (issue 8)", sel))
+                                    "intercept, on the fit's weights", sel))
     for name, fig in _figures(self).items():
         cap = {"angles": "Angle analysis: R sin θ against v_p sin θ, and R(1 − sin θ) against v_p cos θ "
                          "(thesis Fig 3-14)",
@@ -354,7 +354,10 @@ def _report_sections(self: ImpactResult) -> list:
 
 def _selection_sentence(st: dict) -> str:
     pol = selection_policy(st)
-    crit = (f"a nested F-test at α = {pol.alpha:g}" if pol.criterion == "F"
+    robust = str(st.get("fit_errors", "HC3")) != "nonrobust"
+    crit = ((f"the {st['fit_errors']} Wald F-test at α = {pol.alpha:g} (the square of b_sp's t statistic, so the "
+             "intercept is dropped exactly when its 95 % interval contains zero)" if robust
+             else f"a nested F-test at α = {pol.alpha:g}") if pol.criterion == "F"
             else "AICc (the intercept is kept when it lowers AICc by more than 2)")
     if pol.mode == "full":
         return ("Model selection: the line with intercept is used as the thesis fits it (model_selection = full); "
