@@ -234,3 +234,30 @@ def test_random_distributions_agree_with_fluids(vals, x0, ratio, basis):
     for pq in [(1, 0), (3, 2), (4, 3), (3, 0)]:
         assert S.moment_mean(p, *pq, centre="e799") == pytest.approx(fl.mean_size(*pq) * 1e6, rel=1e-9)
     assert np.allclose(S.convert_basis(p, "q3", "e799").fractions, fl.fractions, rtol=1e-9, atol=1e-14)
+
+
+def test_pchip_percentiles_equal_a_direct_root_of_scipys_interpolant():
+    """The local-cubic root (fast path) against brentq on scipy's PchipInterpolator of Q_r(ln x): random uni- and
+    bimodal PSDs with empty classes (flat stretches of the cumulative curve)."""
+    from scipy.interpolate import PchipInterpolator
+    from scipy.optimize import brentq
+
+    from labreduce.psd.distribution import PSD
+    from labreduce.psd.stats import percentile
+
+    rng = np.random.default_rng(3)
+    e = np.geomspace(0.1, 3000, 81)
+    x = np.sqrt(e[1:] * e[:-1])
+    for _ in range(40):
+        f = sum(w * np.exp(-0.5 * (np.log(x / m) / s) ** 2) for w, m, s in
+                zip(rng.uniform(0.2, 1, 2), rng.uniform(5, 1500, 2), rng.uniform(0.1, 0.8, 2)))
+        f[rng.random(f.size) < 0.2] = 0.0
+        psd = PSD(e, f)
+        Q = np.concatenate([[0.0], np.cumsum(psd.fractions)])
+        Q[-1] = 1.0
+        ref = PchipInterpolator(np.log(e), Q)
+        for p in (1, 5, 10, 16, 25, 50, 75, 84, 90, 95, 99):
+            got = percentile(psd, p, "pchip")
+            i = int(np.searchsorted(Q, p / 100 - 1e-15))
+            want = np.exp(brentq(lambda u: float(ref(u)) - p / 100, np.log(e[i - 1]), np.log(e[i]), xtol=1e-14))
+            assert got == pytest.approx(want, rel=1e-9)

@@ -16,6 +16,8 @@ Conventions stated once here (every function's docstring repeats what it uses):
 """
 from __future__ import annotations
 
+import functools
+
 import math
 from dataclasses import dataclass
 
@@ -66,16 +68,13 @@ def percentile(psd: PSD, percent: float, interpolation: str = "linear") -> float
     lo, hi = e[i - 1], e[i]
     t = 0.0 if q1 <= q0 else (target - q0) / (q1 - q0)
     if interpolation == "pchip" and lo > 0 and q1 > q0:
-        from scipy.optimize import brentq
-
         f = _pchip_log_cumulative(psd)
-        a, b = float(f(np.log(lo))) - target, float(f(np.log(hi))) - target
+        a, b = q0 - target, q1 - target  # the interpolant passes through the knots
         if b <= 0.0:  # the interpolant reaches the target only at the upper edge (round-off at Q = 1)
             return float(hi)
         if a >= 0.0:
             return float(lo)
-        u = brentq(lambda u: float(f(u)) - target, np.log(lo), np.log(hi), xtol=1e-13, rtol=1e-13)
-        return float(np.exp(u))
+        return float(np.exp(_pchip_root(f, np.log(lo), np.log(hi), target)))
     if interpolation in ("log", "pchip") and lo > 0:
         return float(lo * (hi / lo) ** t)
     return float(lo + t * (hi - lo))
@@ -83,14 +82,52 @@ def percentile(psd: PSD, percent: float, interpolation: str = "linear") -> float
 
 def _pchip_log_cumulative(psd: PSD):
     """Monotone cubic (PCHIP, Fritsch & Carlson 1980) interpolant of Q_r against ln x through the class edges
-    (edges > 0 only)."""
+    (edges > 0 only). Cached per distribution (edges and fractions), since a summary asks for ~14 percentiles."""
+    e = np.ascontiguousarray(psd.edges_um, float)
+    f = np.ascontiguousarray(psd.fractions, float)
+    return _pchip_cached(e.tobytes(), f.tobytes())
+
+
+@functools.lru_cache(maxsize=64)
+def _pchip_cached(edges: bytes, fractions: bytes):
     from scipy.interpolate import PchipInterpolator
 
-    e = psd.edges_um
-    Q = np.concatenate([[0.0], psd.cumulative()])
+    e = np.frombuffer(edges, float)
+    Q = np.concatenate([[0.0], np.cumsum(np.frombuffer(fractions, float))])
     Q[-1] = 1.0
     pos = e > 0
     return PchipInterpolator(np.log(e[pos]), Q[pos])
+
+
+def _pchip_root(f, u0: float, u1: float, target: float) -> float:
+    """The u in [u0, u1] (one knot interval of ``f``) where the PCHIP cubic equals ``target``.
+
+    The interval's cubic c₀t³ + c₁t² + c₂t + c₃ (t = u − u0) is monotone there, so Newton steps safeguarded by
+    bisection converge to its unique root; plain floats, because ~14 percentiles per summary made the numpy
+    overhead of a general root finder the cost of ``psd stats``.
+    """
+    j = int(np.clip(np.searchsorted(f.x, u0, side="right") - 1, 0, len(f.x) - 2))
+    if abs(float(f.x[j]) - u0) > 1e-12 or abs(float(f.x[j + 1]) - u1) > 1e-9 * max(1.0, abs(u1)):
+        from scipy.optimize import brentq  # not one knot interval (edges are the knots, so not expected)
+
+        return brentq(lambda u: float(f(u)) - target, u0, u1, xtol=1e-13, rtol=1e-13)
+    c0, c1, c2, c3 = (float(v) for v in f.c[:, j])
+    c3 -= target
+    lo, hi, t = 0.0, u1 - u0, 0.5 * (u1 - u0)
+    for _ in range(100):
+        g = ((c0 * t + c1) * t + c2) * t + c3
+        if g > 0.0:
+            hi = t
+        else:
+            lo = t
+        dg = (3.0 * c0 * t + 2.0 * c1) * t + c2
+        tn = t - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not lo < tn < hi:
+            tn = 0.5 * (lo + hi)
+        if abs(tn - t) <= 1e-14 * max(1.0, abs(u1)):
+            return u0 + tn
+        t = tn
+    return u0 + t
 
 
 def percentiles(psd: PSD, percents=(10, 50, 90), interpolation: str = "linear") -> dict[float, float]:
