@@ -148,7 +148,21 @@ def test_export_load_evaluate_reproduces_the_fits(tmp_path):
     assert prov["raw_files"][0]["sha256"] == __import__("hashlib").sha256(raw.read_bytes()).hexdigest()
     assert prov["settings"]["r_definition"] == "R"
     assert back.provenance["campaign"] == str(tmp_path)
-    assert back.created and back.labreduce_version
+    assert back.labreduce_version
+
+
+def test_kernel_files_are_reproducible_without_a_clock(tmp_path, monkeypatch):
+    """No wall-clock time in a kernel file unless SOURCE_DATE_EPOCH asks for one: two exports are identical."""
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    from labreduce.kernels.thesis import thesis_kernels
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    K.dump(thesis_kernels(), a)
+    K.dump(thesis_kernels(), b)
+    assert a.read_bytes() == b.read_bytes()
+    assert K.load(a).created is None
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    assert thesis_kernels().created == "2023-11-14T22:13:20Z"
 
 
 def test_units_round_trip_um_and_g(tmp_path):

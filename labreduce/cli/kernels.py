@@ -55,7 +55,7 @@ def _fmt(v) -> str:
 
 
 def show_text(ks) -> str:
-    lines = [f"kernel file: schema v{ks.schema_version}, labreduce {ks.labreduce_version}, created {ks.created}",
+    lines = [f"kernel file: schema v{ks.schema_version}, labreduce {ks.labreduce_version}, created {ks.created or 'unstamped (reproducible; SOURCE_DATE_EPOCH stamps it)'}",
              f"provenance: {ks.provenance.get('source', '?')}"
              + (f", campaign {ks.provenance['campaign']}" if ks.provenance.get("campaign") else "")
              + (f", {len(ks.provenance.get('raw_files', []))} raw file(s)" if ks.provenance.get("raw_files")

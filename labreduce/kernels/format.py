@@ -677,7 +677,7 @@ class KernelSet:
 
     def to_dict(self) -> dict:
         return {"format": FORMAT, "schema_version": SCHEMA_VERSION,
-                "created": self.created or utc_now(), "labreduce_version": self.labreduce_version,
+                "created": self.created, "labreduce_version": self.labreduce_version,
                 "provenance": self.provenance, "kernels": [k.to_dict() for k in self.kernels]}
 
     def table(self):
@@ -695,20 +695,20 @@ class KernelSet:
 
     def report(self) -> str:
         head = (f"labreduce kernel set: {len(self)} kernel(s), schema v{self.schema_version}, "
-                f"written by labreduce {self.labreduce_version} at {self.created}")
+                f"written by labreduce {self.labreduce_version}" + (f" at {self.created}" if self.created else ""))
         return "\n".join([head] + [k.report() for k in self.kernels])
 
 
-def utc_now() -> str:
-    """Creation time, ISO 8601 UTC. ``SOURCE_DATE_EPOCH`` (reproducible-builds.org convention) fixes it, so that
-    reruns of a campaign give byte-identical kernel files."""
+def utc_now() -> str | None:
+    """Creation time to stamp a kernel file with: ``SOURCE_DATE_EPOCH`` (reproducible-builds.org convention) as
+    ISO 8601 UTC, else None. A kernel file is a function of its inputs, so that a rerun of a campaign gives a
+    byte-identical file; what it was made from is in its provenance (raw files with SHA-256, settings, version)."""
     import os
 
     epoch = os.environ.get("SOURCE_DATE_EPOCH")
-    if epoch and epoch.strip().isdigit():
-        t = datetime.fromtimestamp(int(epoch), tz=timezone.utc)
-    else:
-        t = datetime.now(timezone.utc)
+    if not (epoch and epoch.strip().isdigit()):
+        return None
+    t = datetime.fromtimestamp(int(epoch), tz=timezone.utc)
     return t.replace(microsecond=0).isoformat().replace("+00:00", "Z")
 
 
