@@ -133,6 +133,11 @@ class NestedComparison:
                 "aicc_simple": self.aicc_simple, "aicc_full": self.aicc_full, "kept": self.kept,
                 "reason": self.reason}
 
+    def record(self, simple_used: bool, policy: str) -> dict:
+        """:meth:`to_dict` with the model the reduction used and its policy (what JSON and kernel provenance
+        carry)."""
+        return {**self.to_dict(), "used": self.simple if simple_used else self.full, "policy": policy}
+
     def report(self) -> str:
         return "\n".join([
             f"[[Nested models: {self.simple} (k={self.k_simple}) within {self.full} (k={self.k_full}), n={self.n}]]",
@@ -445,6 +450,38 @@ def compare_intercept(x, y, weights=None, criterion: str = "F", alpha: float = 0
     names = ("line through the origin", "line with intercept")
     return compare_nested(float(r0.ssr), 1, float(r1.ssr), 2, len(x), simple=names[0], full=names[1],
                           criterion=criterion, alpha=alpha, fits={names[0]: r0, names[1]: r1}, wald=wald)
+
+
+def select_line_through_origin(line, policy: SelectionPolicy, cov_type: str = "nonrobust",
+                               what: str = "straight line"):
+    """The straight line the data support: ``line`` (y = c x − b) or the nested line through the origin.
+
+    The intercept is tested by :func:`compare_intercept` on ``line``'s own weights and ``cov_type`` errors (with
+    robust errors the Wald F, so the test agrees with the interval of b the fit reports). Where ``policy.choose``
+    keeps the simpler line, it is refitted through the origin with the same weights and errors. Used by the impact
+    breakability line and the cyclone unification line.
+
+    Returns
+    -------
+    (used, comparison)
+        ``used`` is ``line`` or the line through the origin (a :class:`labreduce.fits.linear.LineFit` with
+        ``through_origin`` True); ``comparison`` is None when the test cannot be made (fewer than three points).
+    """
+    from labreduce.fits.linear import fit_line
+
+    w = line.weights if line.weighted else None
+    try:
+        cmp = compare_intercept(line.x, line.y, weights=w, criterion=policy.criterion, alpha=policy.alpha,
+                                what=what, cov_type=cov_type)
+    except InputError:
+        return line, None
+    if not policy.choose(cmp):
+        return line, cmp
+    used = fit_line(line.x, line.y, weights=w, what=what, cov_type=cov_type, through_origin=True)
+    if line.method not in ("OLS", "WLS"):  # a bare estimator name already reads "OLS through the origin"
+        used.method = f"{line.method}, through the origin"
+    used.notes = list(line.notes) + [f"intercept dropped: {cmp.reason}"]
+    return used, cmp
 
 
 @dataclass

@@ -130,3 +130,22 @@ def test_cli_policy_option_and_bad_value(capsys):
     code, out, err = run_cli("reduce", "impact", RAW / "impact", "--set", "model_selection=smallest", capsys=capsys)
     assert code == 2
     assert "model_selection" in err and "simplest or full" in err
+
+
+def test_test_and_interval_agree_on_small_samples():
+    """At n = 6..12 a z-interval would be narrower than the F(1, n − 2) test: the robust intervals are Student t, so
+    'intercept dropped' and 'its 95 % interval contains zero' are the same statement for every sample."""
+    from labreduce.fits.linear import fit_line
+    from labreduce.modelselect import SelectionPolicy
+    from labreduce.reductions.impact import select_breakability_line
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        n = int(rng.integers(6, 13))
+        x = np.arange(1.0, n + 1)
+        y = 2 * x + rng.normal(0.5, 0.6) + rng.normal(0, 1, n) * (1 + 0.1 * x)
+        line = fit_line(x, y, cov_type="HC3")
+        used, full, cmp = select_breakability_line(line, SelectionPolicy(), "HC3")
+        lo, hi = full.intercept_ci
+        assert (lo <= 0.0 <= hi) == used.through_origin
+        assert used.through_origin == (cmp.p_value >= 0.05)

@@ -35,10 +35,7 @@ class LineFit:
     method: str = "OLS"
     notes: list[str] = field(default_factory=list)
     weights: np.ndarray | None = None  # the WLS weights used (ones for OLS): a nested comparison reuses them
-
-    @property
-    def through_origin(self) -> bool:
-        return self.method.endswith("through the origin")
+    through_origin: bool = False  # intercept fixed at 0 (the nested alternative), not fitted
 
     def predict(self, x):
         return self.slope * np.asarray(x, float) + self.intercept
@@ -119,7 +116,8 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
                          expected="at least two distinct x values")
     X = x[:, None] if through_origin else sm.add_constant(x, has_constant="add")
     w = np.ones_like(x) if weights is None else np.asarray(weights, float)
-    res = sm.WLS(y, X, weights=w).fit(cov_type=cov_type)
+    # use_t: Student-t intervals for robust errors too, so an interval and the F(1, n − k) test of its parameter agree
+    res = sm.WLS(y, X, weights=w).fit(cov_type=cov_type, use_t=True)
     method = "OLS" if weights is None else "WLS"
     if through_origin:
         ci1 = np.asarray(res.conf_int(alpha=1 - level))[0]
@@ -131,7 +129,7 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
             slope_ci=(float(ci1[0]), float(ci1[1])), intercept_ci=(0.0, 0.0),
             covariance=np.array([[0.0, 0.0], [0.0, c]]), r2=r2, n=int(res.nobs), dof=int(res.df_resid),
             sigma=float(np.sqrt(res.scale)), x=x, y=y, residuals=np.asarray(res.resid),
-            weighted=weights is not None, method=method + " through the origin", weights=w)
+            weighted=weights is not None, method=method + " through the origin", weights=w, through_origin=True)
     ci = res.conf_int(alpha=1 - level)
     cov = np.asarray(res.cov_params())
     return LineFit(

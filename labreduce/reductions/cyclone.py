@@ -15,7 +15,7 @@ import pandas as pd
 from labreduce.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fgls_relative_scatter, fit_line
 from labreduce.fits.powerlaw import PowerLawFit, fit_power_law_loglinear
-from labreduce.modelselect import NestedComparison, SelectionPolicy, compare_intercept
+from labreduce.modelselect import NestedComparison, SelectionPolicy, select_line_through_origin
 from labreduce.physics.cyclone import lumped_group, transition_velocity
 from labreduce.reductions.breakage import extent_of_breakage
 from labreduce.results import ReductionResult
@@ -345,8 +345,7 @@ class UnificationFit:
         """The comparison of the line with the line through the origin, with the model used and the policy."""
         if self.selection is None:
             return None
-        used = self.selection.simple if self.through_origin else self.selection.full
-        return {**self.selection.to_dict(), "used": used, "policy": self.policy}
+        return self.selection.record(self.through_origin, self.policy)
 
     def u0(self, d_p, mu):
         """Transition velocity u_cyc,0 (Eq 4-4 with exponent +1/3) [m/s]; d_p in m.
@@ -518,21 +517,12 @@ def select_unification(full: UnificationFit, policy: SelectionPolicy) -> Unifica
     ``policy.choose`` says so, else ``full``; both carry the comparison. A line through the origin means no
     transition velocity: attrition at any gas velocity.
     """
-    ln = full.line
-    w = ln.weights if ln.weighted else None
-    try:
-        cmp = compare_intercept(ln.x, ln.y, weights=w, criterion=policy.criterion, alpha=policy.alpha,
-                                what="cyclone unification line", cov_type=full.cov_type)
-    except InputError:
+    line0, cmp = select_line_through_origin(full.line, policy, full.cov_type, what="cyclone unification line")
+    if cmp is None:
         return full  # fit_line refused the same data first; nothing to compare
     full.selection, full.policy = cmp, policy.mode
-    if not policy.choose(cmp):
+    if line0 is full.line:
         return full
-    line0 = fit_line(ln.x, ln.y, weights=w, what="cyclone unification line (R against the lumped group)",
-                     cov_type=full.cov_type, through_origin=True)
-    if ln.method != "OLS":
-        line0.method = f"{ln.method}, through the origin"
-    line0.notes = list(ln.notes) + [f"intercept dropped: {cmp.reason}"]
     kept = _unification_from_line(line0, full.breakability, full.exponents)
     kept.full, kept.selection, kept.policy = full, cmp, policy.mode
     kept.weighting, kept.cov_type = full.weighting, full.cov_type

@@ -14,7 +14,8 @@ import pandas as pd
 from labreduce.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fgls_relative_scatter, fit_line
 from labreduce.io import clean_json
-from labreduce.modelselect import SELECTION_DEFAULTS, NestedComparison, compare_intercept, selection_policy
+from labreduce.modelselect import (SELECTION_DEFAULTS, NestedComparison, select_line_through_origin,
+                                   selection_policy)
 from labreduce.reductions.breakage import (DEFAULT_SIEVE_SERIES_UM, cutoff_sieve, extent_of_breakage,
                                            fragmentation_threshold, representative_size)
 from labreduce.results import ReductionResult
@@ -121,8 +122,7 @@ class BreakabilityFit:
     def selection_dict(self) -> dict | None:
         if self.selection is None:
             return None
-        return {**self.selection.to_dict(), "used": self.selection.simple if self.through_origin
-                else self.selection.full, "policy": self.policy}
+        return self.selection.record(self.through_origin, self.policy)
 
     @property
     def slope(self) -> float:
@@ -271,26 +271,11 @@ def breakability_line(X, R, r_floor, weighting: str = "relative", what: str = "b
 
 def select_breakability_line(line: LineFit, policy, cov_type: str = "HC3", what: str = "breakability fit"
                              ) -> tuple[LineFit, LineFit, NestedComparison | None]:
-    """The breakability line the data support: R = slope·X − b_sp, or R = slope·X when b_sp is not needed.
-
-    The intercept is tested by the nested F-test (or AICc) of :func:`labreduce.modelselect.compare_intercept` on the
-    same weights as ``line`` (the FGLS variance model of :func:`breakability_line`, held fixed), so both models
-    are judged on one residual definition; with robust ``cov_type`` errors (HC3, the default) the F statistic is
-    the robust Wald one, so the test agrees with the interval of b_sp the fit reports. Under ``policy.mode == "simplest"`` a line through the origin that the
-    data do not reject replaces ``line`` (refitted with those weights and ``cov_type`` errors). Returns
-    ``(used, full, comparison)``; ``comparison`` is None when the test cannot be made (fewer than three points).
-    """
-    try:
-        cmp = compare_intercept(line.x, line.y, weights=line.weights, criterion=policy.criterion,
-                                alpha=policy.alpha, what=what, cov_type=cov_type)
-    except InputError:
-        return line, line, None
-    if not policy.choose(cmp):
-        return line, line, cmp
-    used = fit_line(line.x, line.y, weights=line.weights if line.weighted else None, what=what,
-                    cov_type=cov_type, through_origin=True)
-    used.method = f"{line.method}, through the origin"
-    used.notes = list(line.notes) + [f"intercept dropped: {cmp.reason}"]
+    """The breakability line the data support: R = slope·X − b_sp, or R = slope·X when b_sp is not needed
+    (:func:`labreduce.modelselect.select_line_through_origin` on the FGLS weights of :func:`breakability_line`,
+    held fixed, and its HC3 errors: the intercept is dropped exactly when its 95 % interval contains zero).
+    Returns ``(used, full, comparison)``."""
+    used, cmp = select_line_through_origin(line, policy, cov_type, what)
     return used, line, cmp
 
 

@@ -520,7 +520,7 @@ def fit_line_gls(x, y, sigma, level: float = 0.95, what: str = "straight-line fi
                       intercept_ci=(0.0, 0.0), covariance=np.array([[0.0, 0.0], [0.0, float(cov[0, 0])]]),
                       r2=1 - float(np.sum(resid ** 2)) / ss_tot if ss_tot > 0 else float("nan"), n=len(x),
                       dof=len(x) - 1, sigma=float(np.sqrt(chi2 / max(len(x) - 1, 1))), x=x, y=y, residuals=resid,
-                      weighted=True, method="GLS (known covariance) through the origin")
+                      weighted=True, method="GLS (known covariance) through the origin", through_origin=True)
         fit.notes.append(f"chi-square/dof = {chi2 / max(len(x) - 1, 1):.3g}")
         return fit
     fit = LineFit(slope=float(res.params[1]), intercept=float(res.params[0]), slope_se=float(se[1]),
