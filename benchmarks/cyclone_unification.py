@@ -16,9 +16,12 @@ Printed per estimator and b_cyc: bias of c_cyc and b_cyc (full line, % of the tr
 coverage of their 95 % intervals, how often the intercept test (``compare_intercept`` with the estimator's
 weights and errors: the HC3 Wald F-test when robust) rejects b_cyc = 0 (size at b = 0, power above), the coverage
 of c_cyc by the line the default ``model_selection=simplest`` policy keeps, and the time per fit + test as a ratio
-to OLS in the same process. A CSV and a chart go to benchmarks/results/cyclone_unification.{csv,png}.
+to OLS in the same process. A CSV and a chart go to cyclone_unification.{csv,png} (``_quick`` with --quick) in
+--out (default benchmarks/results). With --json, stdout is one JSON document (the table as records with each
+column's meaning, the settings, the paths written); the table for people and the progress bar go to stderr.
 
-    python benchmarks/cyclone_unification.py [--repeats 300 | --quick]
+    python benchmarks/cyclone_unification.py [--repeats 300 | --quick] [--out DIR] [--json]
+                                                                     (or: labreduce bench cyclone-line)
 """
 from __future__ import annotations
 
@@ -69,15 +72,38 @@ def fit_and_test(m: pd.DataFrame, weighting: str, cov_type: str, floor: float, p
     return full, kept
 
 
-def run(repeats: int, seed0: int = 10_000) -> pd.DataFrame:
+SEED0 = 10_000  # campaign i of every b_cyc is synthetic_campaign(seed=SEED0 + i)
+
+#: meaning and unit of each column of the summary (one row per b_cyc and estimator)
+COLUMNS = {
+    "b_multiple": "true b_cyc as a multiple of the generating 4.95e-5 (Table 6-4) [-]",
+    "estimator": "weighting/errors of the unification-line fit (ols | passes | relative) / (nonrobust | HC3)",
+    "n": "synthetic campaigns [-]",
+    "c_bias_pct": "bias of c_cyc of the full line, % of the true 1.67e-6 kg s/m^2 [%]",
+    "c_rmse_pct": "RMS error of c_cyc of the full line, % of the truth [%]",
+    "b_bias_per_Bthesis": "bias of b_cyc of the full line, in units of 4.95e-5 [-]",
+    "b_rmse_per_Bthesis": "RMS error of b_cyc of the full line, in units of 4.95e-5 [-]",
+    "c_coverage": "fraction of 95 % intervals of c_cyc (full line) containing the truth [-]",
+    "b_coverage": "fraction of 95 % intervals of b_cyc (full line) containing the truth [-]",
+    "reject_rate": "fraction rejecting b_cyc = 0, alpha 0.05 (size at b = 0, power above) [-]",
+    "kept_c_bias_pct": "bias of c_cyc of the line the 'simplest' policy keeps, % of the truth [%]",
+    "kept_c_coverage": "coverage of c_cyc by the kept line's 95 % interval [-]",
+    "time_ratio_to_ols": "mean time per fit + intercept test over that of ols/nonrobust, same process [-]",
+}
+
+
+def run(repeats: int, seed0: int = SEED0, progress=None) -> pd.DataFrame:
     from labreduce.modelselect import SelectionPolicy
 
     policy = SelectionPolicy()
     floor = 1e-4 / 15.0 / np.sqrt(20.0)  # balance resolution over the charge, over √(passes): the reduction's
     rows = []
+    bar = progress(total=len(MULTIPLES) * repeats, desc="campaigns", unit="campaign") if progress else None
     for mult in MULTIPLES:
         b = mult * B_CYC
         for i in range(repeats):
+            if bar is not None:
+                bar.update(1)
             m = campaign_means(seed0 + i, b)
             for w, cov in ESTIMATORS:
                 t = time.perf_counter()
@@ -90,6 +116,8 @@ def run(repeats: int, seed0: int = 10_000) -> pd.DataFrame:
                              "reject": not kept.through_origin, "p": full.selection.p_value,
                              "kept_c": kept.c_cyc,
                              "kept_c_cover": kept.c_cyc_ci[0] <= C_CYC <= kept.c_cyc_ci[1]})
+    if bar is not None:
+        bar.close()
     return pd.DataFrame(rows)
 
 
@@ -137,28 +165,47 @@ def chart(s: pd.DataFrame, path: Path) -> None:
                  "(dashed: nominal 95 % / α = 5 %)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=None, help="campaigns per b_cyc (default 300; overrides --quick)")
     ap.add_argument("--quick", action="store_true", help="40 campaigns per b_cyc")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
+    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
     a = ap.parse_args(argv)
-    if a.quick:
-        a.repeats = 40
+    a.repeats = a.repeats if a.repeats is not None else (40 if a.quick else 300)
+    if a.repeats < 1:
+        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.main import progress
+
+    say = say_for(a.json)
+    out = out_dir(ap, a.out)
     t0 = time.perf_counter()
-    df = run(a.repeats)
+    df = run(a.repeats, progress=progress)
     s = summarise(df)
-    out = ROOT / "benchmarks" / "results"
-    out.mkdir(parents=True, exist_ok=True)
     tag = "_quick" if a.quick else ""
-    s.to_csv(out / f"cyclone_unification{tag}.csv", index=False)
-    chart(s, out / f"cyclone_unification{tag}.png")
+    written = [out / f"cyclone_unification{tag}.csv", out / f"cyclone_unification{tag}.png"]
+    s.to_csv(written[0], index=False)
+    chart(s, written[1])
     with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(s.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-    print(f"{a.repeats} campaigns per b_cyc, {time.perf_counter() - t0:.0f} s; "
-          f"wrote {out / f'cyclone_unification{tag}.csv'} and .png")
+        say(s.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    say(f"{a.repeats} campaigns per b_cyc, {time.perf_counter() - t0:.0f} s; "
+        f"wrote {written[0]} and .png")
+    if a.json:
+        print_doc({"benchmark": "cyclone-line", "script": "benchmarks/cyclone_unification.py",
+                   "description": __doc__.splitlines()[0],
+                   "settings": {"repeats": a.repeats, "quick": a.quick, "seed": SEED0,
+                                "seeds": f"synthetic_campaign(seed={SEED0} + i), i < repeats, for every b_cyc",
+                                "alpha": 0.05, "c_cyc_kg_s_m2": C_CYC, "b_cyc_table_6_4": B_CYC,
+                                "b_multiples": list(MULTIPLES),
+                                "estimators": [f"{w}/{c}" for w, c in ESTIMATORS]},
+                   "summary": table_doc(s, COLUMNS),
+                   "written": [str(p) for p in written]})
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

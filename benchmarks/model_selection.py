@@ -8,14 +8,18 @@ F-test (labreduce's default), the classical RSS F-test, and AICc (lower by more 
 often each keeps the intercept (at b_sp = 0 this is the false-alarm rate, ideally α = 5 %; above it, the power),
 and the error of the predicted extent at a low impact energy (355-400 µm, 4 m/s, where the intercept matters most)
 under the "simplest" policy against always keeping the intercept ("full"). The time of the selection is given as
-a ratio to the fit alone, measured in the same process. A chart goes to benchmarks/results/model_selection.png.
+a ratio to the fit alone, measured in the same process. A chart goes to model_selection.png in --out (default
+benchmarks/results). With --json, stdout is one JSON document (the table as records with each column's meaning,
+the settings, the paths written); the table for people and the progress bar go to stderr.
 
-    python benchmarks/model_selection.py [--repeats 200 | --quick]     (or: labreduce bench selection)
+    python benchmarks/model_selection.py [--repeats 200 | --quick] [--out DIR] [--json]
+                                                                     (or: labreduce bench selection)
 """
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 import time
 from pathlib import Path
 
@@ -23,6 +27,8 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+SEED = 11
 SLOPE, B_THESIS, RHO = 2.69e-5, 2.32e-5, 3300.0
 MULTIPLES = (0.0, 0.5, 1.0, 2.0, 3.0)
 
@@ -46,26 +52,50 @@ def campaign_xr(gen, rng, b_sp):
     return r["X_J_m2"].to_numpy(), r["R"].to_numpy(), 1e-4 / r["m_feed_g"].to_numpy()
 
 
+#: meaning and unit of each column of the JSON summary (one record per true b_sp)
+COLUMNS = {
+    "b_multiple": "true b_sp as a multiple of Table 3-3's 2.32e-5 [-]",
+    "b_sp": "true intercept b_sp of R = slope X - b_sp [-]",
+    "keep_hc3": "fraction of campaigns keeping the intercept, HC3 Wald F-test, alpha 0.05 (labreduce default) [-]",
+    "keep_classical": "fraction keeping the intercept, classical RSS F-test, alpha 0.05 [-]",
+    "keep_aicc": "fraction keeping the intercept, AICc lower by more than 2 [-]",
+    "rms_rel_err_simplest": "RMS relative error of the predicted R at 4 m/s, 355-400 um, policy 'simplest' [-] "
+                            "(null at b_sp where the true R is 0)",
+    "rms_rel_err_full": "RMS relative error of the predicted R at 4 m/s, 355-400 um, always the intercept "
+                        "('full') [-] (null where the true R is 0)",
+    "n": "synthetic campaigns drawn at this b_sp [-]",
+}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=None, help="campaigns per b_sp (default 200; overrides --quick)")
     ap.add_argument("--quick", action="store_true", help="40 repeats per b_sp")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the chart")
+    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
     a = ap.parse_args(argv)
-    if a.quick:
-        a.repeats = 40
+    a.repeats = a.repeats if a.repeats is not None else (40 if a.quick else 200)
+    if a.repeats < 1:
+        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.main import progress
     from labreduce.modelselect import SelectionPolicy, compare_intercept
     from labreduce.reductions.impact import breakability_line, impact_group, select_breakability_line
 
     gen = _generator()
     saved = dict(gen.TRUE)
-    rng = np.random.default_rng(11)
+    say = say_for(a.json)
+    dest = out_dir(ap, a.out)
+    rng = np.random.default_rng(SEED)
     x_low = float(impact_group(RHO, np.sqrt(355e-6 * 400e-6), 4.0))
     rows, t_fit, t_sel = [], 0.0, 0.0
+    bar = progress(total=len(MULTIPLES) * a.repeats, desc="campaigns", unit="campaign")
     try:
         for m in MULTIPLES:
             b = m * B_THESIS
             r_true = max(SLOPE * x_low - b, 0.0)
             for _ in range(a.repeats):
+                bar.update(1)
                 X, R, floor = campaign_xr(gen, rng, b)
                 t0 = time.perf_counter()
                 line = breakability_line(X, R, floor)
@@ -81,6 +111,7 @@ def main(argv=None):
                              "err_simplest": float(used.predict(x_low)) / r_true - 1 if r_true else np.nan,
                              "err_full": float(full.predict(x_low)) / r_true - 1 if r_true else np.nan})
     finally:
+        bar.close()
         gen.TRUE.clear()
         gen.TRUE.update(saved)
     df = pd.DataFrame(rows)
@@ -90,10 +121,16 @@ def main(argv=None):
         "keep, AICc": g["keep_aicc"].mean(),
         "RMS rel. error R(4 m/s), simplest": g["err_simplest"].apply(lambda s: np.sqrt(np.mean(s ** 2))),
         "RMS rel. error R(4 m/s), full": g["err_full"].apply(lambda s: np.sqrt(np.mean(s ** 2)))})
+    records = pd.DataFrame({"b_multiple": out.index.to_numpy(dtype=float)})
+    records["b_sp"] = records["b_multiple"] * B_THESIS
+    for col, src in (("keep_hc3", 0), ("keep_classical", 1), ("keep_aicc", 2), ("rms_rel_err_simplest", 3),
+                     ("rms_rel_err_full", 4)):
+        records[col] = out.iloc[:, src].to_numpy()
+    records["n"] = g.size().to_numpy()
     out.index = [f"{m:g} × 2.32e-5" for m in out.index]
     pd.set_option("display.width", 160)
-    print(out.round(3).to_string())
-    print(f"selection time / fit time: {t_sel / t_fit:.2f} (same process, {len(df)} campaigns)")
+    say(out.round(3).to_string())
+    say(f"selection time / fit time: {t_sel / t_fit:.2f} (same process, {len(df)} campaigns)")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -113,11 +150,20 @@ def main(argv=None):
     ax2.set_ylabel("RMS error of R at 4 m/s, 355-400 µm [%]")
     ax2.legend()
     fig.tight_layout()
-    dest = ROOT / "benchmarks" / "results"
-    dest.mkdir(parents=True, exist_ok=True)
     fig.savefig(dest / "model_selection.png", dpi=120)
-    print(f"chart: {dest / 'model_selection.png'}")
+    plt.close(fig)
+    say(f"chart: {dest / 'model_selection.png'}")
+    if a.json:
+        print_doc({"benchmark": "selection", "script": "benchmarks/model_selection.py",
+                   "description": __doc__.splitlines()[0],
+                   "settings": {"repeats": a.repeats, "quick": a.quick, "seed": SEED, "alpha": 0.05,
+                                "slope": SLOPE, "b_sp_table_3_3": B_THESIS, "rho_p_kg_m3": RHO,
+                                "low_energy_point": {"size_um": [355, 400], "u_m_s": 4.0, "X_J_m2": x_low}},
+                   "summary": table_doc(records, COLUMNS),
+                   "selection_time_per_fit_time": t_sel / t_fit,
+                   "written": [str(dest / "model_selection.png")]})
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -3,18 +3,59 @@
     labreduce bench pbm [--quick] [--days D] [--cases fb-2,cfb-3] [--out DIR] [--report] [--json]
     labreduce bench pbm --from-table [FILE] --report      (charts and PDF of the packaged 10-day sweep)
     labreduce bench grid TOLERANCE [--metrics bed|all] [--case NAME] [--json]
-    labreduce bench fits | steady         (run benchmarks/fit_estimators_jet_cyclone.py / steady_state_detection.py)
+    labreduce bench fits | steady | selection | cyclone-line [--quick] [--repeats N] [--out DIR] [--json]
+                                          (run the repository scripts benchmarks/fit_estimators_jet_cyclone.py,
+                                           steady_state_detection.py, model_selection.py, cyclone_unification.py)
 
 ``bench pbm`` runs the work-precision sweep of :mod:`labreduce.pbm_grid` (error in bed d32, d43, mass lost and
 make-up times against the sweep's finest run, against wall time) and writes its JSON, CSV and charts to ``--out``
 (default ``bench_out``), with ``--report`` also a PDF. ``bench grid`` reads the packaged table and names the
-cheapest (classes, Δt, scheme) that meets a requested relative error.
+cheapest (classes, Δt, scheme) that meets a requested relative error. The four Monte Carlo scripts print their
+summary table (``--json``: one JSON document, the table as records with the meaning and unit of each column, the
+settings and the paths written; the human text and the progress bar go to stderr) and write their CSV/chart into
+``--out`` (default benchmarks/results of the repository). The small helpers below are what the scripts share.
 """
 from __future__ import annotations
 
 import runpy
 import sys
 from pathlib import Path
+
+# ------------------------------------------------------------------------------------------------ script helpers
+# used by the benchmarks/*.py scripts so that each prints one JSON document on stdout with --json
+
+
+def say_for(as_json: bool):
+    """``print`` for the scripts' human text: to stderr when stdout carries the JSON document."""
+    def say(*a, **k):
+        print(*a, file=sys.stderr if as_json else sys.stdout, **k)
+    return say
+
+
+def out_dir(parser, out) -> Path:
+    """Create the ``--out`` folder; a path that cannot be a folder is a usage error (argparse: exit 2)."""
+    d = Path(out)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        parser.error(f"--out {out}: cannot create the output folder ({e.strerror or e})")
+    return d
+
+
+def table_doc(df, columns: dict) -> dict:
+    """A summary table as ``{"columns": {name: meaning with unit}, "records": [...]}``.
+
+    Every column of ``df`` must be described (a KeyError here means a new column without its meaning).
+    """
+    return {"columns": {c: columns[c] for c in df.columns}, "records": df.to_dict("records")}
+
+
+def print_doc(doc: dict) -> None:
+    """The one JSON document on stdout (NaN/inf as null, numpy scalars as numbers)."""
+    from labreduce.io import dumps_json
+
+    sys.stdout.write(dumps_json(doc) + "\n")
+    sys.stdout.flush()
 
 
 def cmd_pbm(args) -> int:
@@ -73,12 +114,19 @@ def _script(name: str):
         path = Path(__file__).resolve().parents[2] / "benchmarks" / name
         if not path.is_file():
             raise CommandError(f"{name} is a repository benchmark (not installed): {path} not found")
+        if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
+            raise CommandError(f"--out {args.out} exists and is not a folder")
+        if args.repeats is not None and args.repeats < 1:
+            raise CommandError(f"--repeats must be at least 1 (got {args.repeats})")
+        script_argv = (["--quick"] if args.quick else []) + (["--json"] if args.json else [])
+        script_argv += (["--repeats", str(args.repeats)] if args.repeats is not None else [])
+        script_argv += (["--out", str(args.out)] if args.out is not None else [])
         argv = sys.argv
         try:
-            sys.argv = [str(path)] + (["--quick"] if args.quick else [])
+            sys.argv = [str(path)] + script_argv
             runpy.run_path(str(path), run_name="__main__")
-        except SystemExit as e:
-            return int(e.code or 0)
+        except SystemExit as e:  # argparse's usage errors are 2; a message instead of a code is a failure
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
         finally:
             sys.argv = argv
         return 0
@@ -114,6 +162,16 @@ def register(subparsers) -> None:
                                 "nested-model choice (impact intercept): false alarms, power, prediction error"),
                                ("cyclone-line", "cyclone_unification.py",
                                 "cyclone unification-line estimators: bias, coverage, intercept-test rates")):
-        b = sub.add_parser(name, help=what)
-        b.add_argument("--quick", action="store_true", help="fewer repeats")
+        b = sub.add_parser(name, help=what, description=f"{what}: runs benchmarks/{script} of the repository "
+                           "(not installed with the package). Exit 0 ok, 2 bad input (e.g. an --out that is a file).")
+        b.add_argument("--quick", action="store_true",
+                       help="fewer Monte Carlo repeats (the script's quick count; a minute or less)")
+        b.add_argument("--repeats", type=int, default=None, metavar="N",
+                       help="Monte Carlo repeats per cell (overrides --quick; default: the script's full count)")
+        b.add_argument("--out", default=None, metavar="DIR",
+                       help="folder for the CSV and chart (created; default benchmarks/results of the repository)")
+        b.add_argument("--json", action="store_true",
+                       help="print one JSON document on stdout: the summary table as records with each column's "
+                            "meaning and unit, the settings (repeats, seed) and the paths written; human text "
+                            "and progress go to stderr")
         b.set_defaults(func=_script(script))
