@@ -18,11 +18,12 @@ EXIT_OK, EXIT_INPUT = 0, 2
 
 
 def _settings_for(args):
-    """Reduction settings from ``--set KEY=VALUE`` (the kinds' own options belong to ``labreduce reduce``)."""
+    """Reduction settings from ``--set KEY=VALUE``, each kind getting the ones it knows (the kinds' own options
+    belong to ``labreduce reduce``)."""
+    from labreduce import experiments
     from labreduce.cli.main import parse_set_options
 
-    s = parse_set_options(getattr(args, "set", None))
-    return lambda kind: dict(s)
+    return experiments.route_settings(parse_set_options(getattr(args, "set", None)))
 
 
 def cmd_export(args) -> int:

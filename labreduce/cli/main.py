@@ -76,6 +76,20 @@ def _settings_from(kind, args) -> dict:
     return s
 
 
+def _campaign_settings(args):
+    """Settings of a whole-campaign command: ``--set`` routed to the kinds that know each one."""
+    from labreduce import experiments
+
+    route = experiments.route_settings(parse_set_options(getattr(args, "set", None)))
+
+    def settings_for(kind) -> dict:
+        s = route(kind)
+        if kind.settings_from_args is not None:
+            s.update(kind.settings_from_args(args))
+        return s
+    return settings_for
+
+
 def cmd_reduce(args) -> int:
     from labreduce import experiments
     from labreduce.pipeline import write_kind_outputs
@@ -96,7 +110,7 @@ def cmd_reduce(args) -> int:
 def cmd_run(args) -> int:
     from labreduce.pipeline import run_campaign
 
-    summary = run_campaign(Path(args.campaign), Path(args.out), settings_for=lambda k: _settings_from(k, args),
+    summary = run_campaign(Path(args.campaign), Path(args.out), settings_for=_campaign_settings(args),
                            report=not args.no_report, progress=progress)
     if args.json:
         _print_json(summary)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 def cmd_report(args) -> int:
     from labreduce import __version__, experiments
-    from labreduce.cli.main import CommandError, _settings_from, emit, progress
+    from labreduce.cli.main import CommandError, _campaign_settings, emit, progress
     from labreduce.errors import InputError
     from labreduce.reports.campaign import render_campaign_reports
 
@@ -28,7 +28,8 @@ def cmd_report(args) -> int:
     if args.templates and not Path(args.templates).is_dir():
         raise CommandError(f"templates folder not found: {args.templates}")
     found = experiments.find_in_campaign(campaign)
-    results = [(kind, kind.reduce(folder, **_settings_from(kind, args)))
+    settings_for = _campaign_settings(args)
+    results = [(kind, kind.reduce(folder, **settings_for(kind)))
                for kind, folder in progress(found, desc="reducing", unit="kind")]
     problems: dict = {}
     written = render_campaign_reports(campaign, results, out, templates=args.templates, problems=problems)

@@ -30,6 +30,15 @@ class ExperimentKind:
     def dirname(self) -> str:
         return self.folder or self.name
 
+    def known_settings(self) -> set[str] | None:
+        """The setting names ``reduce`` understands: ``extra["settings"]`` (names, or a callable giving them), else
+        the keys of ``extra["setting_meanings"]``; None when the kind does not say."""
+        s = self.extra.get("settings")
+        if s is not None:
+            return set(s() if callable(s) else s)
+        m = self.extra.get("setting_meanings")
+        return set(m) if m else None
+
 
 _REGISTRY: dict[str, ExperimentKind] = {}
 _discovered = False
@@ -55,6 +64,22 @@ def get(name: str) -> ExperimentKind:
     if name not in reg:
         raise KeyError(f"unknown experiment kind '{name}'; known: {', '.join(reg)}")
     return reg[name]
+
+
+def route_settings(settings: dict) -> Callable[[ExperimentKind], dict]:
+    """Campaign-wide settings (``labreduce run --set``): each kind gets only the settings it knows, so that a
+    setting of one kind (``model_selection``, ``fit_weighting``) does not trip another that refuses unknown
+    names. A setting that no registered kind knows is refused (InputError naming it), not silently dropped."""
+    from labreduce.errors import InputError
+
+    known = {name: k.known_settings() for name, k in discover().items()}
+    if all(v is not None for v in known.values()):
+        everyone = set().union(*known.values())
+        for key in sorted(set(settings) - everyone):
+            raise InputError("unknown setting: no experiment kind uses it", field=key,
+                             expected="one of " + ", ".join(sorted(everyone)))
+    return lambda kind: {k: v for k, v in settings.items()
+                         if known.get(kind.name) is None or k in known[kind.name]}
 
 
 def find_in_campaign(campaign: Path) -> list[tuple[ExperimentKind, Path]]:

@@ -55,11 +55,14 @@ def _edx_settings(args) -> dict:
     return {"mn_o_ratio": v} if v else {}
 
 
+from labreduce.reductions import edx as _edx, indentation as _ind, porosimetry as _poro  # noqa: E402
+
 register(ExperimentKind(
     name="porosimetry", title="Mercury porosimetry: particle density and porosity", reduce=reduce_porosimetry,
     schema=POROSIMETRY_SCHEMA, folder="characterisation/porosimetry", order=5,
     help="Reduce mercury porosimetry summaries (one row per run) into envelope, skeletal and bulk density and "
-         "porosity per material (Table 2-4)."))
+         "porosity per material (Table 2-4).",
+    extra={"settings": lambda: set(_poro.DEFAULT_SETTINGS)}))
 
 register(ExperimentKind(
     name="indentation", title="Nano-indentation: Young's modulus and hardness (Oliver-Pharr)",
@@ -70,13 +73,15 @@ register(ExperimentKind(
          "H (Eq 2-4); mean and CV per material (Table 2-5). Curves with a negative unloading slope or pop-ins are "
          "flagged and excluded.",
     extra={"path_help": "a load-displacement export (CSV/TXT per indent, or XLSX with one sheet per indent) or a "
-                        "folder of them (material sub-folders allowed)"}))
+                        "folder of them (material sub-folders allowed)",
+           "settings": lambda: set(_ind.DEFAULT_SETTINGS) | {"instrument_max_load_mN"}}))
 
 register(ExperimentKind(
     name="edx", title="EDX composition and Mn/O ratio", reduce=reduce_edx, schema=EDX_SCHEMA,
     folder="characterisation/edx", order=7, add_arguments=_edx_arguments, settings_from_args=_edx_settings,
     help="Average element mass fractions over spectra and compare the Mn/O mass ratio with the stoichiometric "
-         "manganese oxides (Table 2-1)."))
+         "manganese oxides (Table 2-1).",
+    extra={"settings": lambda: set(_edx.DEFAULT_SETTINGS)}))
 
 
 def _write_materials(campaign, out, results, report: bool = True) -> dict | None:

@@ -427,5 +427,6 @@ register(ExperimentKind(
          "collision frequency, collisions per particle (Eq 4-49), impact velocity and angle distributions, "
          "collision efficiency (Eq 4-51), chipping (Eqs 4-45..4-47) and Archard wear (Eqs 4-52..4-55) extents, "
          "the overall extent R = 1 - prod(1 - R_k) (Eq 4-44), and the power law across simulations (Table 4-4).",
-    extra={"path_help": "one simulation folder (simulation.toml with collisions*, contacts*, particles* exports as "
+    extra={"settings": lambda: set(D.DEMSettings.__dataclass_fields__) | {"window_start", "window_end"},
+           "path_help": "one simulation folder (simulation.toml with collisions*, contacts*, particles* exports as "
                         "EDEM CSV or LIGGGHTS dumps) or a folder of them"}))

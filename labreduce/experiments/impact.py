@@ -9,7 +9,7 @@ import pandas as pd
 from labreduce.errors import InputError
 from labreduce.experiments import ExperimentKind, register
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, find_workbooks
-from labreduce.modelselect import selection_policy
+from labreduce.modelselect import SELECTION_MEANINGS, selection_policy
 from labreduce.reductions.impact import ImpactResult, _no_transition_text, reduce_impact_tables
 
 INSTRUCTIONS = """
@@ -434,6 +434,20 @@ ImpactResult.summary_rows = _summary_rows
 ImpactResult.kernels = _kernels
 
 
+SETTING_MEANINGS = {
+    "balance_resolution_g": "balance resolution [g]: the smallest debris mass counted, and the floor of the "
+                            "weighing noise in the fit's variance model",
+    "representative_size": "size of a sieve cut in X = ρ_p d_p v_p² sin θ: geometric or arithmetic mean of its sieves",
+    "r_definition": "extent of breakage fitted: R (mean of R⁻ and R⁺, default), R_minus, R_plus or R_star",
+    "sieve_series_um": "sieve series [µm] the cut-off sieve is chosen from when the runs leave it blank",
+    "cutoff_steps": "sieves below the feed's lower size that make the cut-off sieve (thesis: two)",
+    "fit_inclined": "pool inclined impacts in the breakability fit through X ∝ sin θ",
+    "fit_weighting": "relative: FGLS for var(R) = s₀² + c²R̂² (default); ols: the textbook line",
+    "fit_errors": "HC3 (robust, default) or nonrobust standard errors of the breakability line",
+    **SELECTION_MEANINGS,
+}
+
+
 def _add_arguments(p):
     p.add_argument("--r-definition", choices=("R", "R_minus", "R_plus", "R_star"), help="extent fitted (default R)")
     p.add_argument("--size", choices=("geometric", "arithmetic"), help="representative size of a cut")
@@ -466,6 +480,7 @@ def _settings_from_args(args) -> dict:
 register(ExperimentKind(
     name="impact", title="Single-particle impact tests (SPIT and Scirocco)", reduce=reduce, schema=SCHEMA,
     order=10, add_arguments=_add_arguments, settings_from_args=_settings_from_args,
+    extra={"setting_meanings": SETTING_MEANINGS},
     help="Reduce single-particle impact tests: extents of breakage R⁻, R⁺, R*, R per run, the breakability fit "
          "R = αH/K_c²·ρ_p d_p v_p² sin θ − b_sp per material and washed state, transition velocities, angle and "
          "fatigue tables and Schumann plots."))

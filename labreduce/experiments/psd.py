@@ -164,4 +164,4 @@ register(ExperimentKind(
     name="psd", title="Particle size distributions (laser diffraction, sieving, image analysis)", reduce=reduce,
     order=40, help="Read every PSD export in a folder (format sniffed from the content): ISO 9276 statistics, "
                    "GGS/RR/log-normal fits ranked by AIC, and the two-beta deconvolution of debris PSDs.",
-    extra={"path_help": "a PSD export (any supported instrument) or a folder of them"}))
+    extra={"path_help": "a PSD export (any supported instrument) or a folder of them", "settings": lambda: set(DEFAULTS)}))
