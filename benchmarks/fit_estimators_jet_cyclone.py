@@ -16,9 +16,12 @@ Campaigns (a few hundred per scenario), with the example generators' parameters:
 
 Printed per estimator: bias and spread of each exponent, coverage of the 95 % intervals, failures, and the time
 per fit as a ratio to log-log OLS in the same process. Also, for the jet, how often labreduce.modelselect keeps
-the threshold term. Chart: benchmarks/results/fit_estimators_jet_cyclone.png.
+the threshold term. CSV and chart: fit_estimators_jet_cyclone.{csv,png} in --out (default benchmarks/results).
+With --json, stdout is one JSON document (the table as records with each column's meaning, the settings, the
+threshold-keeping rates, the paths written); the table for people and the progress bar go to stderr.
 
-    python benchmarks/fit_estimators_jet_cyclone.py [--repeats 300] [--quick]
+    python benchmarks/fit_estimators_jet_cyclone.py [--repeats 300] [--quick] [--out DIR] [--json]
+                                                                     (or: labreduce bench fits)
 """
 from __future__ import annotations
 
@@ -42,6 +45,21 @@ U = np.array([30.0, 42.5, 48.75, 55.0, 55.0, 55.0])
 D = np.array([5.0, 5.0, 5.0, 5.0, 4.0, 3.0]) * 1e-3
 TRUE_JET = {"u_jet": 2.0, "d_or": 1.7}
 REL, ABS = 0.05, 0.1e-9
+SEED = 8
+
+#: meaning and unit of each column of the summary (one row per scenario, exponent and estimator)
+COLUMNS = {
+    "scenario": "synthetic campaign family (jet offset truth | jet pure power truth | cyclone Table 4-2 power law)",
+    "exponent": "the exponent fitted (u_jet, d_or for the jet; u, mu, d for the cyclone)",
+    "estimator": "log-log OLS (thesis) | NLS | weighted NLS | offset NLS (weighted; jet only)",
+    "bias": "mean of fitted - generating exponent [-] (absolute)",
+    "sd": "standard deviation of fitted - generating exponent [-]",
+    "rmse": "RMS of fitted - generating exponent [-]",
+    "coverage": "fraction of 95 % intervals containing the generating exponent (non-finite counts as miss) [-]",
+    "finite_ci": "fraction of fits with a finite 95 % interval [-]",
+    "failure_rate": "fraction of campaigns where the estimator failed (no fit) [-]",
+    "time_ratio_to_loglog_ols": "mean time per fit over that of log-log OLS in the same scenario and process [-]",
+}
 
 
 def jet_truth(b: float) -> np.ndarray:
@@ -120,26 +138,36 @@ def rows_from(scenario, res, truth, rep):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=None, help="campaigns per scenario (default 300; overrides --quick)")
     ap.add_argument("--quick", action="store_true", help="60 repeats")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
+    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
     a = ap.parse_args(argv)
-    reps = 60 if a.quick else a.repeats
+    reps = a.repeats if a.repeats is not None else (60 if a.quick else 300)
+    if reps < 1:
+        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.main import progress
+
+    say = say_for(a.json)
+    out = out_dir(ap, a.out)
     from labreduce.modelselect import compare_threshold
     from labreduce.reductions.cyclone import THESIS_EXPONENTS
     from labreduce.experiments.cyclone import model_mean_R
 
-    rng = np.random.default_rng(8)
+    rng = np.random.default_rng(SEED)
     rows, kept = [], {}
     warnings.simplefilter("ignore")
     u, mu, d = cyclone_design()
     fit_all_jet(jet_truth(B_JET), 0.05 * jet_truth(B_JET))  # imports and first-call costs outside the timings
     fit_all_cyclone(model_mean_R(u, d, mu, "power"), u, mu, d, 0.06 * model_mean_R(u, d, mu, "power"))
+    bar = progress(total=3 * reps, desc="campaigns", unit="campaign")
     for scen, b in (("jet, offset truth", B_JET), ("jet, pure power truth", 0.0)):
         Rt = jet_truth(b)
         sigma = np.sqrt((REL * Rt) ** 2 + ABS ** 2)
         n_thr = 0
         for i in range(reps):
+            bar.update(1)
             R = Rt + sigma * rng.standard_normal(len(Rt))
             rows += rows_from(scen, fit_all_jet(R, sigma), TRUE_JET, i)
             try:
@@ -151,6 +179,7 @@ def main(argv=None):
     Rt = model_mean_R(u, d, mu, "power")
     s_log = np.hypot(0.06, 0.08 / np.sqrt(20))
     for i in range(reps):
+        bar.update(1)
         R = Rt * np.exp(s_log * rng.standard_normal(len(Rt)))
         rows += rows_from("cyclone (Table 4-2 power law)", fit_all_cyclone(R, u, mu, d, s_log * R), THESIS_EXPONENTS, i)
     df = pd.DataFrame(rows)
@@ -163,15 +192,25 @@ def main(argv=None):
     times = df.groupby(["scenario", "estimator"]).time_s.mean()
     summ = summ.join(fails)
     summ["time_ratio_to_loglog_ols"] = [times[(s, e)] / base[s] for s, _, e in summ.index]
+    bar.close()
     pd.set_option("display.width", 180)
-    print(f"{reps} synthetic campaigns per scenario; exponent errors are absolute (fitted - generating)")
-    print(summ.round(4).to_string())
+    say(f"{reps} synthetic campaigns per scenario; exponent errors are absolute (fitted - generating)")
+    say(summ.round(4).to_string())
     for s, f in kept.items():
-        print(f"modelselect keeps the threshold term (F-test, alpha 0.05) in {100 * f:.0f} % of '{s}' campaigns")
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    summ.to_csv(out / "fit_estimators_jet_cyclone.csv")
-    chart(ok, out / "fit_estimators_jet_cyclone.png")
+        say(f"modelselect keeps the threshold term (F-test, alpha 0.05) in {100 * f:.0f} % of '{s}' campaigns")
+    written = [out / "fit_estimators_jet_cyclone.csv", out / "fit_estimators_jet_cyclone.png"]
+    summ.to_csv(written[0])
+    chart(ok, written[1])
+    if a.json:
+        print_doc({"benchmark": "fits", "script": "benchmarks/fit_estimators_jet_cyclone.py",
+                   "description": __doc__.splitlines()[0],
+                   "settings": {"repeats": reps, "quick": a.quick, "seed": SEED, "alpha": 0.05,
+                                "jet": {"u_m_s": U, "d_or_m": D, "true_exponents": TRUE_JET, "b_jet_s-1": B_JET,
+                                        "relative_scatter": REL, "absolute_scatter_s-1": ABS},
+                                "cyclone": {"true_exponents": THESIS_EXPONENTS, "log_scatter": s_log}},
+                   "summary": table_doc(summ.reset_index(), COLUMNS),
+                   "threshold_kept_rate": kept,
+                   "written": [str(p) for p in written]})
     return 0
 
 

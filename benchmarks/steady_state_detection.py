@@ -13,9 +13,12 @@ For each noise level and threshold (count = 2, the thesis reading), over many se
 * missed: the segment has at least three steady intervals but the criterion never declares steady state;
 * rate error: median relative error of the window-mean rate (from the declared start to the segment end).
 
-    python benchmarks/steady_state_detection.py [--repeats 400] [--quick]
+    python benchmarks/steady_state_detection.py [--repeats 400] [--quick] [--out DIR] [--json]
+                                                                     (or: labreduce bench steady)
 
-Writes benchmarks/results/steady_state_detection.csv and .png; prints the table.
+Writes steady_state_detection.csv and .png into --out (default benchmarks/results); prints the table. With --json,
+stdout is one JSON document (the table as records with each column's meaning, the settings, the verdict, the
+paths written); the table for people and the progress bar go to stderr.
 """
 from __future__ import annotations
 
@@ -41,6 +44,21 @@ SCENARIOS = [("jet segment", 5, 1.5, 0.4), ("conditioning", 3, 1.0, 0.35), ("fir
 NOISE = (0.02, 0.05, 0.10, 0.15, 0.20, 0.30)
 THRESHOLDS = (5.0, 10.0, 15.0, 20.0, 30.0)
 DRIFT = 15.0  # labreduce's default drift limit of the jet kind (drift_limit_percent)
+SEED = 2024
+
+#: meaning and unit of each column of the summary (one row per scenario, noise level and rule)
+COLUMNS = {
+    "scenario": "transient simulated (jet segment | conditioning | first loading; e0/R and tau of the generator)",
+    "noise_percent": "relative noise of one interval's rate [%]",
+    "threshold_percent": "steady-state threshold on e (Eq 5-14), two consecutive values [%]",
+    "rule": "thesis criterion alone, or with labreduce's drift limit",
+    "declared_rate": "fraction of segments in which steady state is declared [-]",
+    "false_steady_rate": "fraction of declared segments declared while the transient excess was above 5 % [-]",
+    "missed_rate": "fraction of segments with at least three steady intervals where none is declared [-]",
+    "median_rate_error_percent": "median relative error of the window-mean rate [%]",
+    "rate_error_iqr_percent": "interquartile range of that relative error [%]",
+    "repeats": "simulated segments in this cell [-]",
+}
 
 
 def interval_edges(rng, days: int) -> np.ndarray:
@@ -86,16 +104,27 @@ def one(rng, scen, noise, thr, drift=None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=400)
+    ap.add_argument("--repeats", type=int, default=None, help="segments per cell (default 400; overrides --quick)")
     ap.add_argument("--quick", action="store_true", help="100 repeats")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
+    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
     a = ap.parse_args(argv)
-    reps = 100 if a.quick else a.repeats
-    rng = np.random.default_rng(2024)
+    reps = a.repeats if a.repeats is not None else (100 if a.quick else 400)
+    if reps < 1:
+        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.main import progress
+
+    say = say_for(a.json)
+    d = out_dir(ap, a.out)
+    rng = np.random.default_rng(SEED)
     rows = []
+    rules = [(t, None) for t in THRESHOLDS] + [(15.0, DRIFT)]
+    bar = progress(total=len(SCENARIOS) * len(NOISE) * len(rules), desc="cells", unit="cell")
     for scen in SCENARIOS:
         for noise in NOISE:
-            for thr, drift in [(t, None) for t in THRESHOLDS] + [(15.0, DRIFT)]:
+            for thr, drift in rules:
+                bar.update(1)
                 res = [one(rng, scen, noise, thr, drift) for _ in range(reps)]
                 df = pd.DataFrame(res)
                 poss = df[df.steady_possible]
@@ -107,15 +136,27 @@ def main(argv=None):
                              "median_rate_error_percent": 100 * df.rate_err.median(),
                              "rate_error_iqr_percent": 100 * (df.rate_err.quantile(0.75) - df.rate_err.quantile(0.25)),
                              "repeats": reps})
+    bar.close()
     out = pd.DataFrame(rows)
-    d = Path(a.out)
-    d.mkdir(parents=True, exist_ok=True)
-    out.to_csv(d / "steady_state_detection.csv", index=False)
-    chart(out, d / "steady_state_detection.png")
+    written = [d / "steady_state_detection.csv", d / "steady_state_detection.png"]
+    out.to_csv(written[0], index=False)
+    chart(out, written[1])
     pd.set_option("display.width", 180)
-    print(f"{reps} simulated segments per cell; truth: transient excess below {100 * STEADY_EXCESS:g} % of the rate")
-    print(out.round(3).to_string(index=False))
-    print(verdict(out))
+    say(f"{reps} simulated segments per cell; truth: transient excess below {100 * STEADY_EXCESS:g} % of the rate")
+    say(out.round(3).to_string(index=False))
+    text = verdict(out)
+    say(text)
+    if a.json:
+        print_doc({"benchmark": "steady", "script": "benchmarks/steady_state_detection.py",
+                   "description": __doc__.splitlines()[0],
+                   "settings": {"repeats": reps, "quick": a.quick, "seed": SEED, "count": 2,
+                                "steady_excess": STEADY_EXCESS, "rate_s-1": R_SS, "bed_mass_kg": M_BED,
+                                "burst_log_sigma": SIGMA_BURST, "drift_limit_percent": DRIFT,
+                                "scenarios": [{"name": n, "days": dd, "e0_over_R": e0, "tau_days": tau}
+                                              for n, dd, e0, tau in SCENARIOS]},
+                   "summary": table_doc(out, COLUMNS),
+                   "verdict": text.splitlines(),
+                   "written": [str(p) for p in written]})
     return 0
 
 

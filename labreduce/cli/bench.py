@@ -155,19 +155,23 @@ def register(subparsers) -> None:
     g.add_argument("--case", default=None, help="one case of the table instead of all")
     g.add_argument("--json", action="store_true", help="print JSON")
     g.set_defaults(func=cmd_grid)
-    for name, script, what in (("fits", "fit_estimators_jet_cyclone.py",
-                                "jet/cyclone power-law estimators (Monte Carlo)"),
-                               ("steady", "steady_state_detection.py", "steady-state criterion false/missed rates"),
-                               ("selection", "model_selection.py",
-                                "nested-model choice (impact intercept): false alarms, power, prediction error"),
-                               ("cyclone-line", "cyclone_unification.py",
-                                "cyclone unification-line estimators: bias, coverage, intercept-test rates")):
+    for name, script, what, counts in (
+            ("fits", "fit_estimators_jet_cyclone.py", "jet/cyclone power-law estimators (Monte Carlo)",
+             "campaigns per scenario: 300, --quick 60"),
+            ("steady", "steady_state_detection.py", "steady-state criterion false/missed rates",
+             "segments per cell: 400, --quick 100"),
+            ("selection", "model_selection.py",
+             "nested-model choice (impact intercept): false alarms, power, prediction error",
+             "campaigns per b_sp: 200, --quick 40"),
+            ("cyclone-line", "cyclone_unification.py",
+             "cyclone unification-line estimators: bias, coverage, intercept-test rates",
+             "campaigns per b_cyc: 300, --quick 40")):
         b = sub.add_parser(name, help=what, description=f"{what}: runs benchmarks/{script} of the repository "
                            "(not installed with the package). Exit 0 ok, 2 bad input (e.g. an --out that is a file).")
         b.add_argument("--quick", action="store_true",
-                       help="fewer Monte Carlo repeats (the script's quick count; a minute or less)")
+                       help=f"fewer Monte Carlo repeats ({counts})")
         b.add_argument("--repeats", type=int, default=None, metavar="N",
-                       help="Monte Carlo repeats per cell (overrides --quick; default: the script's full count)")
+                       help=f"Monte Carlo repeats (overrides --quick; {counts})")
         b.add_argument("--out", default=None, metavar="DIR",
                        help="folder for the CSV and chart (created; default benchmarks/results of the repository)")
         b.add_argument("--json", action="store_true",
