@@ -206,6 +206,14 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
             kept, why = full, f"{test} rejects the {simple} model (p = {p:.3g} < {alpha:g})"
         else:
             kept, why = simple, f"{test} does not reject the {simple} model (p = {p:.3g} ≥ {alpha:g})"
+    elif not (math.isfinite(a0) and math.isfinite(a1)):
+        # AICc's correction is undefined for n ≤ K + 1: it cannot judge, so the F-test (still defined) decides
+        K = (k_full if not math.isfinite(a1) else k_simple) + 1
+        pre = f"AICc undefined ({n} points for K = {K}, n ≤ K + 1), decided by the {test}: "
+        if p < alpha:
+            kept, why = full, pre + f"it rejects the {simple} model (p = {p:.3g} < {alpha:g})"
+        else:
+            kept, why = simple, pre + f"it does not reject the {simple} model (p = {p:.3g} ≥ {alpha:g})"
     else:
         if a0 - a1 > 2.0:
             kept, why = full, f"AICc lower by {a0 - a1:.2f} (> 2) for the {full} model"

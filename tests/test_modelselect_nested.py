@@ -1,6 +1,8 @@
 """labreduce.modelselect: nested-model comparison (F-test, AICc) on data generated from known models."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -167,3 +169,15 @@ def test_jet_reduction_reports_its_nested_model_comparisons():
         assert cmp["used"] == cmp["kept"]  # policy "simplest": what the data keep is what is used
     # the common-exponent question is asked within the family the threshold question kept
     assert ms["common_exponent"]["family"] == ms["threshold"]["kept"]
+
+
+def test_aicc_undefined_falls_back_to_the_f_test():
+    """With n ≤ K + 1 the AICc correction is infinite: AICc cannot judge, so the F-test decides and says so (a
+    strongly rejected simpler model is not kept just because the fuller one has no finite AICc)."""
+    from labreduce.modelselect import compare_nested
+
+    c = compare_nested(rss_simple=5.0, k_simple=3, rss_full=0.05, k_full=4, n=6, criterion="aicc")
+    assert not math.isfinite(c.aicc_full)
+    assert c.kept == "full" and "AICc undefined" in c.reason and c.p_value < 0.05
+    c2 = compare_nested(rss_simple=0.051, k_simple=3, rss_full=0.05, k_full=4, n=6, criterion="aicc")
+    assert c2.kept == "simple" and "F-test" in c2.reason
