@@ -138,7 +138,8 @@ def rows_from(scenario, res, truth, rep):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=None, help="campaigns per scenario (default 300; overrides --quick)")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="campaigns per scenario (default 300; overrides --quick)")
     ap.add_argument("--quick", action="store_true", help="60 repeats")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
     ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
