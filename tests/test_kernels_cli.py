@@ -194,3 +194,21 @@ def test_nan_covariance_is_dropped_not_the_kernel(tmp_path):
     k = K.load(tmp_path / "r" / "kernels.json").find("single_particle")
     assert k.covariance is None and k.parameters["b_sp"].stderr is None
     assert "covariance not finite" in k.notes
+
+
+def test_eval_of_a_kernel_without_intercept_says_no_transition_velocity(thesis_file, tmp_path, capsys):
+    """A zero intercept (what the model selection exports) means no transition velocity, not 0 m/s."""
+    doc = json.loads(thesis_file.read_text())
+    jet = next(k for k in doc["kernels"] if k["type"] == "jet")
+    jet["parameters"]["b_jet"] = {"value": 0.0, "unit": "1/s", "source": "model selection (test)"}
+    jet["parameters"].pop("u_jet0", None)
+    jet["covariance"] = None
+    p = tmp_path / "origin.json"
+    p.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["kernels", "eval", "--json", str(p), "jet", "u_jet=55", "d_or=5 mm"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["transition_velocity_m_s"] is None and out["transition_velocity"].startswith("none")
+    assert main(["kernels", "eval", str(p), "jet", "u_jet=55", "d_or=5 mm"]) == 0
+    text = capsys.readouterr().out
+    assert "no transition velocity" in text and "0 m/s" not in text

@@ -164,13 +164,21 @@ def cmd_eval(args) -> int:
     for w in caught:
         print(f"labreduce: warning: {w.message}", file=sys.stderr)
     out = k.kind.output
+    b_name = {"single_particle": "b_sp", "jet": "b_jet", "cyclone": "b_cyc"}.get(k.type)
+    no_threshold = b_name is not None and b_name in k.params_si and k.params_si[b_name] <= 0
+    if no_threshold:  # a zero (e.g. model-selected) intercept: no transition velocity, not "0 m/s"
+        th = None
     doc = {"kernel": k.name, "type": k.type, out: value, "stderr": se, "unit": k.kind.output_unit,
            "transition_velocity_m_s": th, "warnings": [str(w.message) for w in caught]}
+    if no_threshold:
+        doc["transition_velocity"] = f"none: {b_name} = {k.params_si[b_name]:g}, attrition at any velocity"
     text = f"{k.name}: {out} = {_fmt(value) if isinstance(value, float) else value}"
     if isinstance(se, float) and se == se:
         text += f" ± {_fmt(se)}"
     text += f" {k.kind.output_unit}"
-    if th is not None:
+    if no_threshold:
+        text += f"  (no transition velocity: {b_name} = {k.params_si[b_name]:g}, attrition at any velocity)"
+    elif th is not None:
         text += f"  (transition velocity {_fmt(th) if isinstance(th, float) else th} m/s)"
     emit(args, doc, text)
     return EXIT_OK
