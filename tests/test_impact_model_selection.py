@@ -74,7 +74,8 @@ def test_through_origin_is_reported_exported_and_flagged(no_intercept_campaigns)
     assert doc["model_selection"]["used"] == "line through the origin"
     assert doc["model_selection"]["policy"] == "simplest"
     assert doc["full_model"]["b_sp"] == pytest.approx(-f.full_line.intercept)
-    assert "through the origin" in r.report()
+    assert doc["b_sp"] == 0.0 and doc["b_sp_se"] is None and doc["b_sp_ci95"] is None  # not "0 ± 0"
+    assert "through the origin" in r.report() and "b_sp    = 0 [-]  not fitted" in r.report()
     (entry,) = r.kernels()
     assert entry["parameters"]["b_sp"]["value"] == 0.0
     assert entry["parameters"]["b_sp"]["source"].startswith("model selection")

@@ -319,8 +319,10 @@ def _report_sections(self: ImpactResult) -> list:
         fit_rows.append({"material": f.material, "washed": "yes" if f.washed else "no", "n": f.line.n,
                          "αH/K_c² [m² J⁻¹]": f"{fn(f.slope)} ± {fn(f.line.slope_se)}",
                          "95 % interval [m² J⁻¹]": f"{fn(f.line.slope_ci[0])} … {fn(f.line.slope_ci[1])}",
-                         "b_sp [-]": f"{fn(f.b_sp)} ± {fn(f.line.intercept_se)}",
-                         "b_sp 95 % [-]": f"{fn(f.b_sp_ci[0])} … {fn(f.b_sp_ci[1])}", "R² [-]": fn(f.line.r2)})
+                         "b_sp [-]": "0 (model selection)" if f.through_origin
+                         else f"{fn(f.b_sp)} ± {fn(f.line.intercept_se)}",
+                         "b_sp 95 % [-]": "–" if f.through_origin else f"{fn(f.b_sp_ci[0])} … {fn(f.b_sp_ci[1])}",
+                         "R² [-]": fn(f.line.r2)})
     vrows = []
     for f in self.fits:
         for cut, v in f.v_p0(90).items():
@@ -389,8 +391,10 @@ def _summary_rows(self: ImpactResult) -> list[dict]:
                     "non-washed", "n": f.line.n, "quantity": "αH/K_c²", "value": f.slope, "unit": "m^2/J",
                     "ci95_lo": f.line.slope_ci[0], "ci95_hi": f.line.slope_ci[1]})
         out.append({"experiment": "impact", "material": f.material, "condition": "washed" if f.washed else
-                    "non-washed", "n": f.line.n, "quantity": "b_sp", "value": f.b_sp, "unit": "",
-                    "ci95_lo": f.b_sp_ci[0], "ci95_hi": f.b_sp_ci[1]})
+                    "non-washed", "n": f.line.n,
+                    "quantity": "b_sp (0: model selection)" if f.through_origin else "b_sp", "value": f.b_sp,
+                    "unit": "", "ci95_lo": None if f.through_origin else f.b_sp_ci[0],
+                    "ci95_hi": None if f.through_origin else f.b_sp_ci[1]})
     return out
 
 

@@ -152,7 +152,9 @@ class BreakabilityFit:
     def to_dict(self) -> dict:
         d = {"material": self.material, "washed": self.washed, "r_definition": self.r_definition,
              "slope_m2_J": self.slope, "slope_se": self.line.slope_se, "slope_ci95": list(self.line.slope_ci),
-             "b_sp": self.b_sp, "b_sp_se": self.line.intercept_se, "b_sp_ci95": list(self.b_sp_ci),
+             "b_sp": self.b_sp,  # a dropped intercept has no error or interval (null), not 0 ± 0
+             "b_sp_se": None if self.through_origin else self.line.intercept_se,
+             "b_sp_ci95": None if self.through_origin else list(self.b_sp_ci),
              "r2": self.line.r2, "n": self.line.n, "density_kg_m3": self.density,
              "X0_J_m2": self.b_sp / self.slope if self.slope else None,
              "v_p0_m_s": self.v_p0(90.0),
@@ -199,7 +201,9 @@ class ImpactResult(ReductionResult):
             lines += [f"[[{f.material}, {'washed' if f.washed else 'non-washed'}]] {f.line.method}, n = {f.line.n}, "
                       f"R² = {f.line.r2:.4f}",
                       f"    αH/K_c² = {f.slope:.4g} ± {f.line.slope_se:.2g} m² J⁻¹   (95 %: {lo:.4g} … {hi:.4g})",
-                      f"    b_sp    = {f.b_sp:.4g} ± {f.line.intercept_se:.2g} [-]      (95 %: {blo:.4g} … {bhi:.4g})"]
+                      ("    b_sp    = 0 [-]  not fitted: the data do not support an intercept (model selection)"
+                       if f.through_origin else
+                       f"    b_sp    = {f.b_sp:.4g} ± {f.line.intercept_se:.2g} [-]      (95 %: {blo:.4g} … {bhi:.4g})")]
             if f.selection is not None:
                 c = f.selection
                 lines.append(f"    intercept test: F = {c.F:.3g}, p = {c.p_value:.3g}; used: "
