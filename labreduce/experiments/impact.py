@@ -409,13 +409,13 @@ def _kernels(self: ImpactResult) -> list[dict]:
             b_sp = {"value": 0.0, "unit": "dimensionless", "source": f"model selection ({f.selection.reason})"}
             covariance = {"names": ["alpha_H_Kc2"], "matrix": [[float(cov[1, 1])]]}
         else:
-            b_sp = {"value": f.b_sp, "unit": "dimensionless"}
+            b_sp = {"value": f.b_sp, "unit": "dimensionless", "source": "fit"}
             covariance = {"names": ["alpha_H_Kc2", "b_sp"],
                           "matrix": [[float(cov[1, 1]), float(-cov[0, 1])], [float(-cov[0, 1]), float(cov[0, 0])]]}
         entry = {
             "type": "single_particle", "material": f.material, "equation": "Eq 3-13/3-14 (4-45/4-46 inclined)"
             + (", line through the origin" if f.through_origin else ""),
-            "parameters": {"alpha_H_Kc2": {"value": f.slope, "unit": "m^2/J"}, "b_sp": b_sp,
+            "parameters": {"alpha_H_Kc2": {"value": f.slope, "unit": "m^2/J", "source": "fit"}, "b_sp": b_sp,
                            "rho_p": {"value": f.density, "unit": "kg/m^3"}},
             "covariance": covariance,
             "validity": {"v_p": {"min": float(g["velocity_m_s"].min()), "max": float(g["velocity_m_s"].max()),

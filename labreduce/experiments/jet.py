@@ -888,7 +888,8 @@ def kernels(r: JetResult) -> list[dict]:
         params = {"alpha_H_Kc2": {"value": u.alpha_H_Kc2, "unit": "m^2/J"},
                   "c_jet": {"value": u.c_jet, "unit": u.c_jet_unit(), "stderr": u.line.slope_se, "source": "fit"},
                   "b_jet": {"value": u.b_jet, "unit": "1/s", "stderr": u.line.intercept_se, "source": "fit"},
-                  "x": {"value": u.x, "unit": "dimensionless"}, "y": {"value": u.y, "unit": "dimensionless"},
+                  "x": {"value": u.x, "unit": "dimensionless", "source": "fit (power law, rounded)"},
+                  "y": {"value": u.y, "unit": "dimensionless", "source": "fit (power law, rounded)"},
                   "rho_p": {"value": u.rho_p, "unit": "kg/m^3"}}
         covariance = {"names": ["c_jet", "b_jet"], "matrix": [[float(cov[1, 1]), float(-cov[0, 1])],
                                                               [float(-cov[0, 1]), float(cov[0, 0])]]}
