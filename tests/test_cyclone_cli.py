@@ -49,7 +49,9 @@ def test_json_has_the_documented_shape(camp, capsys):
     # the example's data do not support the intercept: the line through the origin, no transition velocity
     assert k["through_origin"] and k["b_cyc"] == 0.0 and k["u_cyc0_m_s"] is None
     assert k["transition_velocity"].startswith("none")
-    assert doc["model_selection"]["unification_intercept"]["used"] == "line through the origin"
+    # the intercept comparison has one place, kernel.model_selection (with the line used and the policy)
+    assert k["model_selection"]["used"] == "line through the origin" and k["model_selection"]["policy"] == "simplest"
+    assert "model_selection" not in doc and "intercept_test" not in k
     for key in ("c_cyc", "b_cyc", "c_cyc_se", "b_cyc_se", "c_cyc_ci95", "b_cyc_ci95"):
         assert key in k["full_model"]
     fm = k["full_model"]

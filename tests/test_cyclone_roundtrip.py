@@ -12,7 +12,9 @@ import pandas as pd
 import pytest
 
 from labreduce.experiments.cyclone import reduce, synthetic_campaign, write_synthetic_campaign
-from labreduce.reductions.cyclone import joint_power_law, one_variable_index, pass_extents, unification_fit
+from labreduce.reductions.cyclone import joint_power_law, one_variable_index, unification_fit
+
+from cyclone_helpers import campaign_means
 
 ROOT = Path(__file__).resolve().parents[1]
 C_CYC, B_CYC = 1.67e-6, 4.95e-5
@@ -135,27 +137,14 @@ def test_power_campaign_recovers_table_4_2_exponents(power_campaign):
 
 def test_line_campaign_power_law_matches_exact_model():
     # exponents of the line model itself (noise-free means) lie inside the noisy campaign's joint intervals
-    exact = _means(synthetic_campaign(seed=4, model="line", noise=False))
-    noisy = _means(synthetic_campaign(seed=4, model="line"))
-    e0 = joint_power_law(exact.R, exact.gas_velocity_m_s, exact.solids_loading, exact.d_um)
-    e1 = joint_power_law(noisy.R, noisy.gas_velocity_m_s, noisy.solids_loading, noisy.d_um)
+    exact = campaign_means(synthetic_campaign(seed=4, model="line", noise=False))
+    noisy = campaign_means(synthetic_campaign(seed=4, model="line"))
+    e0 = joint_power_law(exact.R, exact.u, exact.mu, exact.d_p)
+    e1 = joint_power_law(noisy.R, noisy.u, noisy.mu, noisy.d_p)
     for k in ("u", "mu", "d"):
         assert e1.exponents_ci[k][0] <= e0.exponents[k] <= e1.exponents_ci[k][1]
     # the constant term steepens the local velocity index above the lumped group's 3
     assert e0.exponents["u"] > 3.0
-
-
-def _means(camp) -> pd.DataFrame:
-    rows = []
-    for sheets in camp["workbooks"].values():
-        p = sheets["passes"]
-        e = pass_extents(p.m_feed_g, p.m_mother_g, p.m_debris_g, p.filter_gain_g, 1e-4)
-        p = p.assign(R=e["R"], excluded=e["at_resolution"])
-        for tid, g in p.groupby("test_id"):
-            keep = g[~g["excluded"]]
-            if len(keep) >= 3:
-                rows.append((tid, keep["R"].mean()))
-    return pd.DataFrame(rows, columns=["test_id", "R"]).merge(camp["truth"], on="test_id")
 
 
 def test_interval_coverage_over_seeds():
@@ -164,12 +153,12 @@ def test_interval_coverage_over_seeds():
     hit_c = hit_b = 0
     hit_e = {k: 0 for k in THESIS}
     for seed in range(100, 100 + n):
-        m = _means(synthetic_campaign(seed=seed, model="line"))
-        f = unification_fit(m.R, m.gas_velocity_m_s, m.d_um * 1e-6, m.solids_loading, 2.69e-5)
+        m = campaign_means(synthetic_campaign(seed=seed, model="line"))
+        f = unification_fit(m.R, m.u, m.d_p, m.mu, 2.69e-5, weighting="ols")  # the thesis's estimator
         hit_c += f.c_cyc_ci[0] <= C_CYC <= f.c_cyc_ci[1]
         hit_b += f.b_cyc_ci[0] <= B_CYC <= f.b_cyc_ci[1]
-        m = _means(synthetic_campaign(seed=seed, model="power"))
-        j = joint_power_law(m.R, m.gas_velocity_m_s, m.solids_loading, m.d_um)
+        m = campaign_means(synthetic_campaign(seed=seed, model="power"))
+        j = joint_power_law(m.R, m.u, m.mu, m.d_p)
         for k, e in THESIS.items():
             hit_e[k] += j.exponents_ci[k][0] <= e <= j.exponents_ci[k][1]
     # binomial(40, 0.95): P(X < 34) ≈ 0.9 %

@@ -6,7 +6,6 @@ uses the estimator's weights and errors. benchmarks/cyclone_unification.py has t
 """
 import json
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -16,13 +15,14 @@ from labreduce.experiments.cyclone import reduce, synthetic_campaign
 from labreduce.fits.linear import fit_line
 from labreduce.modelselect import SelectionPolicy
 from labreduce.physics.cyclone import lumped_group
-from labreduce.reductions.cyclone import (mean_extent_se, pass_extents, pass_trend, select_unification,
-                                          unification_fit)
+from labreduce.reductions.cyclone import (mean_extent_se, pass_trend, select_unification, unification_fit,
+                                          unification_line)
+
+from cyclone_helpers import campaign_means
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "raw_data" / "cyclone"
 C_CYC, B_CYC, ALPHA_H = 1.67e-6, 4.95e-5, 2.69e-5
-FLOOR = 1e-4 / 15.0 / np.sqrt(20.0)  # the reduction's resolution of a 20-pass mean of a 15 g charge
 
 
 @pytest.fixture(scope="module")
@@ -31,30 +31,14 @@ def example():
 
 
 def _means(seed: int, b_cyc: float):
-    """Per-test mean R, its SE (the reduction's mean_extent_se about a straight trend), u, d_p, μ of a synthetic
-    campaign without the 40-pass extension test (one trend segment per test; numpy trend for speed)."""
-    camp = synthetic_campaign(seed=seed, b_cyc=b_cyc, extension=False)
-    truth = camp["truth"].set_index("test_id")
-    out = []
-    for sheets in camp["workbooks"].values():
-        p = sheets["passes"]
-        e = pass_extents(p.m_feed_g, p.m_mother_g, p.m_debris_g, p.filter_gain_g, 1e-4)
-        p = p.assign(R=e["R"], excluded=e["at_resolution"])
-        for tid, g in p.groupby("test_id"):
-            k = g[~g["excluded"]]
-            if len(k) < 3:
-                continue
-            n, R = k["pass_no"].to_numpy(float), k["R"].to_numpy(float)
-            resid = R - np.polyval(np.polyfit(n, R, 1), n)
-            se = mean_extent_se(n, R, SimpleNamespace(residuals=resid, dof=len(R) - 2))
-            t = truth.loc[tid]
-            out.append((R.mean(), se, t.gas_velocity_m_s, t.d_um * 1e-6, t.solids_loading))
-    return np.array(out).T
+    """The reduction's per-test means and SEs (tests/cyclone_helpers.py) of a synthetic campaign without the 40-pass
+    extension test, and its resolution floor of a mean."""
+    return campaign_means(synthetic_campaign(seed=seed, b_cyc=b_cyc, extension=False))
 
 
 def _fit(m, weighting, cov_type, policy=SelectionPolicy()):
-    R, se, u, d, mu = m
-    full = unification_fit(R, u, d, mu, ALPHA_H, weighting=weighting, cov_type=cov_type, R_se=se, r_floor=FLOOR)
+    full = unification_fit(m.R, m.u, m.d_p, m.mu, ALPHA_H, weighting=weighting, cov_type=cov_type, R_se=m.R_se,
+                           r_floor=m.r_floor)
     return select_unification(full, policy)
 
 
@@ -102,17 +86,35 @@ def test_weighted_fits_recover_the_generating_line(weighting, method):
     assert kept >= 98 and hit_b >= 88 and hit_c >= 88, (kept, hit_b, hit_c)
 
 
-@pytest.mark.parametrize("weighting, cov_type", [("passes", "nonrobust"), ("relative", "HC3")])
+@pytest.mark.parametrize("weighting, cov_type", [("relative", "HC3")])
 def test_intercept_test_size_is_near_alpha(weighting, cov_type):
     # 200 campaigns from the line through the origin: the estimator's own F-test (HC3 Wald for FGLS) rejects it in
-    # about α = 5 % of them (benchmark: 3.3 % and 5.0 %); binomial(200, 0.05): P(X > 20) ≈ 1e-3, and a test that
-    # never rejects (P(X = 0) ≈ 1e-3 at 3.3 %) would be useless
+    # about α = 5 % of them (benchmark: 5.0 %); binomial(200, 0.05): P(X > 20) ≈ 1e-3, and a test that never
+    # rejects (P(X = 0) ≈ 1e-3 at 3.3 %) would be useless. The default estimator (passes, benchmark 3.3 %) is tested
+    # on the whole campaigns by test_cyclone_model_selection.py
     rejected = 0
     for seed in range(3000, 3200):
         kept = _fit(_means(seed, 0.0), weighting, cov_type)
         assert kept.selection.fits and kept.selection.n == 16
         rejected += not kept.through_origin
     assert 1 <= rejected <= 20, rejected
+
+
+def test_resolution_floor_comes_before_the_zero_se_check():
+    # a test whose passes lie exactly on its trend has SE 0: it is weighted at the resolution floor, not refused
+    X = np.array([1.0, 2.0, 3.0, 4.0, 5.0]) * 100.0
+    R = C_CYC * X + np.array([1e-5, -2e-5, 1.5e-5, 0.0, -1e-5])
+    se = np.array([4e-6, 5e-6, 0.0, 6e-6, 2e-6])
+    line = unification_line(X, R, "passes", R_se=se, r_floor=3e-6)
+    assert line.weighted and line.n == 5
+    assert line.weights == pytest.approx(1.0 / np.maximum(se, 3e-6) ** 2, rel=1e-12)
+    ref = fit_line(X, R, weights=1.0 / np.array([4e-6, 5e-6, 3e-6, 6e-6, 3e-6]) ** 2)
+    assert (line.slope, line.intercept) == pytest.approx((ref.slope, ref.intercept), rel=1e-12)
+    # without a floor a zero SE is still refused (naming the setting), as is a missing one
+    for bad, floor in ((se, 0.0), (np.where(se == 0, np.nan, se), 3e-6)):
+        with pytest.raises(InputError) as e:
+            unification_line(X, R, "passes", R_se=bad, r_floor=floor)
+        assert e.value.field == "fit_weighting"
 
 
 def test_default_estimator_detects_a_twice_larger_intercept_more_often_than_ols():

@@ -252,7 +252,8 @@ def test_threshold_type_one_error_near_alpha():
 
 def test_common_exponent_type_one_error_and_policy_full():
     """x = y, b = 0 truth: the common exponent is rejected in about α of the campaigns (NLS with 6 points: the
-    F-test is approximate, measured 0.076 over 1000 seeds), ≤ 0.1 over 200; model_selection=full never uses it."""
+    F-test is approximate, measured 0.076 over 1000 seeds), ≤ 0.1 over 200, and not so rarely that the test would be
+    vacuous (binomial(200, 0.076): P(X < 4) < 5e-4); model_selection=full never uses it."""
     from labreduce.modelselect import SelectionPolicy, jet_power_law_comparisons
     from labreduce.reductions.jet import select_jet_model
 
@@ -267,7 +268,8 @@ def test_common_exponent_type_one_error_and_policy_full():
             full = select_jet_model(jet_power_law_comparisons(t, se, policy=SelectionPolicy("full")),
                                     SelectionPolicy("full"))
             assert full.is_full and full.family == "power law with threshold"
-    assert rejected <= 0.1 * reps
+    lo = stats.binom.ppf(0.0005, reps, 0.076)
+    assert lo <= rejected <= 0.1 * reps, rejected
 
 
 def test_clear_threshold_rejected_by_the_table_comparison():
@@ -275,13 +277,18 @@ def test_clear_threshold_rejected_by_the_table_comparison():
 
     rng = np.random.default_rng(7)
     kept = 0
+    b = []
     for _ in range(20):
         t, se = _table(rng, 2.0, 1.0, b=4e-9, rel=0.02)
         c = jet_power_law_comparisons(t, se)
         kept += c["threshold"].kept == WITH_THRESHOLD and c["common_exponent"].kept == SEPARATE
-        b = c["threshold"].fits[WITH_THRESHOLD].b
+        b.append(c["threshold"].fits[WITH_THRESHOLD].b)
     assert kept >= 18  # the test has power against a clear threshold
-    assert b == pytest.approx(4e-9, rel=0.5)
+    # every fit recovers the threshold: all 20 positive, at least 18 within 50 % (the scatter of b̂/b is about
+    # 0.2), and their median within 15 % (about 2.5 standard errors of a median of 20)
+    b = np.array(b)
+    assert (b > 0).all() and np.sum(np.abs(b / 4e-9 - 1) < 0.5) >= 18, b
+    assert np.median(b) == pytest.approx(4e-9, rel=0.15)
 
 
 def test_workbook_settings_sheet_reaches_the_policy(tmp_path):

@@ -58,9 +58,15 @@ SETTING_MEANINGS = {
     **SELECTION_MEANINGS,
 }
 
+def _significance_level(value) -> float:
+    """``selection_alpha`` read by :func:`labreduce.modelselect.selection_policy`, so that a bad value gets the
+    message the impact and jet kinds give ("significance level out of range ... got 'abc'")."""
+    return selection_policy({**SELECTION_DEFAULTS, "selection_alpha": value}).alpha
+
+
 _SETTING_TYPES = {"balance_resolution_g": float, "chain_tolerance_g": float, "breakability_m2_J": float,
                   "representative_size": str, "power_law_method": str, "min_passes": int, "velocity_rtol": float,
-                  "model_selection": str, "selection_criterion": str, "selection_alpha": float,
+                  "model_selection": str, "selection_criterion": str, "selection_alpha": _significance_level,
                   "fit_weighting": str, "fit_errors": str}
 
 INSTRUCTIONS = """
@@ -164,6 +170,9 @@ def _book_settings(book, settings: dict, flags: list[Flag]) -> dict:
                                 got=key)
             try:
                 st[key] = _SETTING_TYPES[key](s["value"].iloc[i])
+            except InputError as e:  # selection_alpha: selection_policy's message, located in the sheet
+                raise row_error(s, i, "value", e.message, expected=e.expected, field=key,
+                                got=s["value"].iloc[i]) from None
             except ValueError:
                 raise row_error(s, i, "value", "bad setting value", expected=_SETTING_TYPES[key].__name__,
                                 got=s["value"].iloc[i]) from None
@@ -176,6 +185,8 @@ def _book_settings(book, settings: dict, flags: list[Flag]) -> dict:
             continue
         try:
             st[k] = _SETTING_TYPES[k](v)
+        except InputError:
+            raise  # selection_alpha: selection_policy's InputError, naming the setting
         except ValueError:
             raise InputError("bad setting value", field=k, expected=_SETTING_TYPES[k].__name__, got=v) from None
     if st["representative_size"] not in ("arithmetic", "geometric"):
@@ -736,6 +747,19 @@ def _kernel_blocks(result: CycloneResult, ks: dict, fn, Paragraph, Table) -> lis
     return blocks
 
 
+def kernel_section_blocks(result: CycloneResult) -> list:
+    """The blocks of the report section "Unification line and cyclone kernel" before its figure: the constants the
+    kernel uses, the model comparison in words, u_cyc,0 or its absence, the full line when it is not the one used
+    (no figures drawn: many-campaign tests read it)."""
+    from labreduce.reports import Paragraph, Table
+    from labreduce.reports.format import fmt_number as fn
+
+    ks = result.kernel_summary()
+    if not ks:
+        return [Paragraph("The unification line could not be fitted (see the flags).")]
+    return _kernel_blocks(result, ks, fn, Paragraph, Table)
+
+
 def cyclone_report_sections(result: CycloneResult) -> list:
     from labreduce.reports import Equation, Figure, Paragraph, Section, Table
     from labreduce.reports.format import fmt_number as fn
@@ -835,12 +859,7 @@ def cyclone_report_sections(result: CycloneResult) -> list:
               "and at L_max", pd.DataFrame({"d_p [µm]": ip["d_um"], "A_p [-]": ip["A_p"], "B_p [-]": ip["B_p"],
                                             "v_p/u at L [-]": ip["v_p_over_u_at_L"],
                                             "v_p/u at L_max [-]": ip["v_p_over_u_at_Lmax"]}))]
-    ks = result.kernel_summary()
-    kern = Section("Unification line and cyclone kernel", [])
-    if ks:
-        kern.blocks += _kernel_blocks(result, ks, fn, Paragraph, Table)
-    else:
-        kern.blocks.append(Paragraph("The unification line could not be fitted (see the flags)."))
+    kern = Section("Unification line and cyclone kernel", kernel_section_blocks(result))
     kern.blocks.append(Figure(_CAPTIONS["unification"], figs.pop("unification")))
     sections = [methods, per, pw, kern]
     if "schumann" in figs:

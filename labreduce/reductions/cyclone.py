@@ -293,6 +293,8 @@ class UnificationFit:
 
     ``weighting`` and ``cov_type`` name the estimator and its errors (settings ``fit_weighting``, ``fit_errors``;
     :func:`unification_line`), :attr:`method` says it in words; the intercept test used the same weights and errors.
+    ``policy`` is None (and ``selection`` None) for a fit no selection has looked at, e.g. straight from
+    :func:`unification_fit`.
     """
 
     c_cyc: float
@@ -307,7 +309,7 @@ class UnificationFit:
     line: LineFit
     full: "UnificationFit | None" = None  # the line with intercept, when this one is the simpler one kept
     selection: NestedComparison | None = None
-    policy: str = "full"
+    policy: str | None = None  # the model_selection mode that chose this line; None: not selected (a bare fit)
     weighting: str = "ols"  # setting fit_weighting: ols | passes | relative
     cov_type: str = "nonrobust"  # the errors of the line and of the intercept test (HC3: robust Wald F)
 
@@ -469,11 +471,14 @@ def unification_line(X, R, weighting: str = "ols", cov_type: str = "nonrobust", 
         return line
     if weighting == "passes":
         se = np.asarray(R_se, float) if R_se is not None else np.full(len(R), np.nan)
+        # the floor first: a test with few passes (or passes on its trend exactly, SE 0) cannot claim a mean finer
+        # than the balance reads, and is weighted at the resolution instead of refusing the whole line
+        se = np.where(np.isfinite(se), np.maximum(se, r_floor), se) if se.shape == R.shape else se
         if se.shape != R.shape or not np.all(np.isfinite(se) & (se > 0)):
-            raise InputError(f"{what}: fit_weighting=passes needs a positive standard error of every test's mean "
-                             "R (at least two passes each)", field="fit_weighting",
-                             expected="finite SE > 0 per test, or fit_weighting=ols/relative")
-        se = np.maximum(se, r_floor)  # a test with few passes cannot claim a mean finer than the balance reads
+            raise InputError(f"{what}: fit_weighting=passes needs a standard error of every test's mean R (at "
+                             "least two passes each) that is positive or floored by the resolution r_floor > 0",
+                             field="fit_weighting", expected="finite SE > 0 per test (or r_floor > 0), or "
+                             "fit_weighting=ols/relative")
         line = fit_line(X, R, weights=1.0 / se ** 2, what=what, cov_type=cov_type, through_origin=through_origin)
         line.method = (f"WLS, weights 1/SE² of each test's mean over its passes, {cov_type} errors"
                        + (", through the origin" if through_origin else ""))
@@ -667,8 +672,7 @@ class CycloneResult(ReductionResult):
                                        "velocity" if u.through_origin else
                                        "Eq 4-4" if u.has_transition else
                                        "none: the fitted intercept is not negative (b_cyc <= 0)"),
-               "intercept_test": u.selection.to_dict() if u.selection is not None else None,
-               "model_selection": sel,
+               "model_selection": sel,  # the one place of the intercept comparison (with used and policy)
                "equation": ("R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) (Eq 4-3, the line through the origin "
                             "kept by the model selection; b_cyc = 0, no transition velocity)" if u.through_origin
                             else "R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) - b_cyc (Eq 4-3 with the fitted "
@@ -692,10 +696,7 @@ class CycloneResult(ReductionResult):
                                            "R_trend_ci95", "excluded_passes", "in_fits", "source")})
         return {"kind": self.kind, "material": self.material, "settings": self.settings,
                 "passes": passes.to_dict("records"), "conditions": conds, "power_law": self.power_law(),
-                "kernel": self.kernel_summary(),
-                "model_selection": ({"unification_intercept": self.unification.selection_dict()}
-                                    if self.unification is not None and self.unification.selection is not None
-                                    else None),
+                "kernel": self.kernel_summary(),  # kernel.model_selection: the intercept comparison
                 "schumann": self.schumann_fits,
                 "flags": [f.to_dict() for f in self.flags]}
 
