@@ -50,10 +50,14 @@ def one_origin(tmp_path_factory):
     return d, reduce(d)
 
 
+#: Campaigns generated with a clearly non-zero intercept (b_cyc = 2.5e-4, five times Table 6-4's).
+INTERCEPT_SEEDS = range(22, 32)
+
+
 @pytest.fixture(scope="module")
-def intercept_truth(tmp_path_factory):
-    """Campaign generated with a clearly non-zero intercept (b_cyc = 2.5e-4, five times Table 6-4's)."""
-    return reduce(_campaign(tmp_path_factory, "cyc_b25", seed=22, b_cyc=2.5e-4))
+def intercept_truths(tmp_path_factory):
+    return [reduce(_campaign(tmp_path_factory, f"cyc_b25_{seed}", seed=seed, b_cyc=2.5e-4))
+            for seed in INTERCEPT_SEEDS]
 
 
 def _kernel(res):
@@ -152,19 +156,22 @@ def test_line_through_origin_truth_is_kept_at_rate_one_minus_alpha_and_exported(
     assert covered >= 34, covered
 
 
-def test_clear_intercept_is_kept_and_recovered(intercept_truth):
-    u = intercept_truth.unification
-    assert not u.through_origin and u.full is None
-    assert u.selection.kept == "line with intercept" and u.selection.p_value < 0.05
-    assert u.b_cyc_ci[0] <= 2.5e-4 <= u.b_cyc_ci[1]
-    assert u.c_cyc_ci[0] <= C_CYC <= u.c_cyc_ci[1]
-    e = intercept_truth.kernels()[0]
-    assert e["parameters"]["b_cyc"]["source"] == "fit" and e["parameters"]["b_cyc"]["stderr"] == u.b_cyc_se
-    assert e["covariance"]["names"] == ["c_cyc", "b_cyc"]
-    assert e["provenance"]["model_selection"]["used"] == "line with intercept"
-    k = intercept_truth.to_json()["kernel"]
-    assert k["u_cyc0_m_s"] and all(v > 0 for v in k["u_cyc0_m_s"].values())
-    assert k["full_model"]["used"] is True and k["full_model"]["b_cyc"] == u.b_cyc
+def test_clear_intercept_is_kept_and_recovered(intercept_truths):
+    # the test's power against b_cyc = 2.5e-4 is ~100 % (test_cyclone_weighting: ≥ 98 of 100): every campaign keeps
+    # and exports the line with intercept; the 95 % intervals cover the generating values in most of them
+    # (binomial(10, 0.95): P(X < 8) ≈ 1.2 %)
+    hit_b = hit_c = 0
+    for res in intercept_truths:
+        _assert_intercept_line_kept_and_exported(res)
+        u = res.unification
+        hit_b += u.b_cyc_ci[0] <= 2.5e-4 <= u.b_cyc_ci[1]
+        hit_c += u.c_cyc_ci[0] <= C_CYC <= u.c_cyc_ci[1]
+        k = res.to_json()["kernel"]
+        assert k["u_cyc0_m_s"] and all(v > 0 for v in k["u_cyc0_m_s"].values())
+        assert k["full_model"]["used"] is True and k["full_model"]["b_cyc"] == u.b_cyc
+        cov = np.array(res.kernels()[0]["covariance"]["matrix"])
+        assert cov.shape == (2, 2) and cov.ravel() == pytest.approx(u.covariance.ravel(), rel=1e-12)
+    assert hit_b >= 8 and hit_c >= 8, (hit_b, hit_c)
 
 
 def _design():
