@@ -6,7 +6,9 @@ passes on: :func:`~labreduce.reductions.cyclone.pass_extents` (debris at the bal
 :func:`~labreduce.reductions.cyclone.summarise_conditions` (R_mean and its SE, ``mean_extent_se`` about each test's
 trend, parallel lines after a wall cleaning), the reduction's resolution floor of a mean, and
 :func:`~labreduce.reductions.cyclone.fit_across_conditions` with the product's default settings. What it leaves out
-is the reading and validation of the workbooks (the conditions' set points are the generator's truth).
+is the reading and validation of the workbooks (the conditions' set points are the generator's truth) and the
+exclusion of passes above the fragmentation threshold R′, which the generator's extents never reach;
+test_cyclone_model_selection.py::test_helper_fits_the_line_the_reduction_fits checks it against ``reduce``.
 """
 from __future__ import annotations
 
