@@ -44,8 +44,9 @@ def test_json_has_the_documented_shape(camp, capsys):
     for k in ("method", "exp_u", "exp_mu", "exp_d", "exp_u_ci95", "exp_mu_ci95", "exp_d_ci95"):
         assert k in doc["power_law"]
     k = doc["kernel"]
-    for key in ("c_cyc", "b_cyc", "c_cyc_se", "b_cyc_se"):
+    for key in ("c_cyc", "b_cyc", "c_cyc_se"):
         assert isinstance(k[key], float)
+    assert k["b_cyc_se"] is None and k["b_cyc_ci95"] is None  # dropped by the selection: not 0 ± 0
     # the example's data do not support the intercept: the line through the origin, no transition velocity
     assert k["through_origin"] and k["b_cyc"] == 0.0 and k["u_cyc0_m_s"] is None
     assert k["transition_velocity"].startswith("none")

@@ -661,8 +661,10 @@ class CycloneResult(ReductionResult):
             return None
         u0, u0ci = self._u0_table(u)
         sel = u.selection_dict()
-        doc = {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": u.b_cyc_se,
-               "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": list(u.b_cyc_ci), "r2": u.line.r2, "n": u.line.n,
+        origin = u.through_origin  # a dropped b_cyc has no error or interval (null), not 0 ± 0
+        doc = {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": None if origin else u.b_cyc_se,
+               "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": None if origin else list(u.b_cyc_ci), "r2": u.line.r2,
+               "n": u.line.n,
                "alpha_H_Kc2": u.breakability, "exponents": u.exponents, "through_origin": u.through_origin,
                "method": u.method, "fit_weighting": u.weighting, "fit_errors": u.cov_type,
                "b_cyc_source": (f"model selection ({u.selection.reason})" if u.through_origin and u.selection
