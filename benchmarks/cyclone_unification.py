@@ -25,7 +25,6 @@ column's meaning, the settings, the paths written); the table for people and the
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -169,15 +168,10 @@ def chart(s: pd.DataFrame, path: Path) -> None:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=None, help="campaigns per b_cyc (default 300; overrides --quick)")
-    ap.add_argument("--quick", action="store_true", help="40 campaigns per b_cyc")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
-    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
-    a = ap.parse_args(argv)
-    a.repeats = a.repeats if a.repeats is not None else (40 if a.quick else 300)
-    if a.repeats < 1:
-        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import script_arguments
+
+    ap, a = script_arguments(argv, __doc__, 300, 40, "campaigns per b_cyc", ROOT / "benchmarks" / "results",
+                             "CSV and chart")
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
 

@@ -25,7 +25,6 @@ threshold-keeping rates, the paths written); the table for people and the progre
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 import warnings
@@ -137,16 +136,11 @@ def rows_from(scenario, res, truth, rep):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=None,
-                    help="campaigns per scenario (default 300; overrides --quick)")
-    ap.add_argument("--quick", action="store_true", help="60 repeats")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
-    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
-    a = ap.parse_args(argv)
-    reps = a.repeats if a.repeats is not None else (60 if a.quick else 300)
-    if reps < 1:
-        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import script_arguments
+
+    ap, a = script_arguments(argv, __doc__, 300, 60, "campaigns per scenario", ROOT / "benchmarks" / "results",
+                             "CSV and chart")
+    reps = a.repeats
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
 

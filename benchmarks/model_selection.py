@@ -17,7 +17,6 @@ the settings, the paths written); the table for people and the progress bar go t
 """
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import sys
 import time
@@ -68,15 +67,10 @@ COLUMNS = {
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=None, help="campaigns per b_sp (default 200; overrides --quick)")
-    ap.add_argument("--quick", action="store_true", help="40 repeats per b_sp")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the chart")
-    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
-    a = ap.parse_args(argv)
-    a.repeats = a.repeats if a.repeats is not None else (40 if a.quick else 200)
-    if a.repeats < 1:
-        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import script_arguments
+
+    ap, a = script_arguments(argv, __doc__, 200, 40, "campaigns per b_sp", ROOT / "benchmarks" / "results",
+                             "chart")
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
     from labreduce.modelselect import SelectionPolicy, compare_intercept

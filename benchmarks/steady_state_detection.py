@@ -22,7 +22,6 @@ paths written); the table for people and the progress bar go to stderr.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -103,15 +102,11 @@ def one(rng, scen, noise, thr, drift=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=None, help="segments per cell (default 400; overrides --quick)")
-    ap.add_argument("--quick", action="store_true", help="100 repeats")
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"), help="folder for the CSV and chart")
-    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
-    a = ap.parse_args(argv)
-    reps = a.repeats if a.repeats is not None else (100 if a.quick else 400)
-    if reps < 1:
-        ap.error("--repeats must be at least 1")
+    from labreduce.cli.bench import script_arguments
+
+    ap, a = script_arguments(argv, __doc__.splitlines()[0], 400, 100, "segments per cell", ROOT / "benchmarks" / "results",
+                             "CSV and chart")
+    reps = a.repeats
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
 

@@ -25,6 +25,25 @@ from pathlib import Path
 # used by the benchmarks/*.py scripts so that each prints one JSON document on stdout with --json
 
 
+def script_arguments(argv, description: str, full: int, quick: int, unit: str, out_default, outputs: str = "CSV and chart"):
+    """The options every Monte Carlo script takes, parsed: ``--repeats`` (``full`` by default, ``quick`` with
+    ``--quick``; an explicit value wins), ``--quick``, ``--out`` (``out_default``) and ``--json``. Returns
+    ``(parser, args)`` with ``args.repeats`` resolved (usage error, exit 2, below 1)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=None,
+                    help=f"{unit} (default {full}; overrides --quick)")
+    ap.add_argument("--quick", action="store_true", help=f"{quick} repeats")
+    ap.add_argument("--out", default=str(out_default), help=f"folder for the {outputs}")
+    ap.add_argument("--json", action="store_true", help="one JSON document on stdout; human text to stderr")
+    a = ap.parse_args(argv)
+    a.repeats = a.repeats if a.repeats is not None else (quick if a.quick else full)
+    if a.repeats < 1:
+        ap.error("--repeats must be at least 1")
+    return ap, a
+
+
 def say_for(as_json: bool):
     """``print`` for the scripts' human text: to stderr when stdout carries the JSON document."""
     def say(*a, **k):
