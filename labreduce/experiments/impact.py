@@ -457,7 +457,7 @@ def _add_arguments(p):
     p.add_argument("--size", choices=("geometric", "arithmetic"), help="representative size of a cut")
     p.add_argument("--resolution-g", type=float, help="balance resolution in g (default 1e-4)")
     p.add_argument("--normal-only", action="store_true", help="fit normal impacts only")
-    p.add_argument("--weighting", choices=("relative", "ols"),
+    p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=("relative", "ols"),
                    help="relative (default: WLS for constant relative scatter) or ols")
     p.add_argument("--model-selection", choices=("simplest", "full"),
                    help="simplest (default): drop the intercept b_sp when the data do not reject the line through "

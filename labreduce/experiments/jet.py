@@ -955,7 +955,8 @@ def _add_arguments(p):
     p.add_argument("--steady-value", choices=rj.STEADY_VALUES, help="statistic of the steady window")
     p.add_argument("--bb-source", choices=rj.BB_SOURCES, help="porous-base segments giving R_bb")
     p.add_argument("--exponents", help="'fit' (default) or x,y for the unification line, e.g. 2,1.7")
-    p.add_argument("--weighting", choices=("gls", "ols"), help="fit weighting (default gls)")
+    p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=("gls", "ols"),
+                   help="fit weighting (default gls)")
     p.add_argument("--model-selection", choices=("simplest", "full"),
                    help="simplest (default): the simplest nested jet power law the data do not reject (no "
                         "threshold b_jet, a common exponent); full: always the thesis's form")
