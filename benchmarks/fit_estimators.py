@@ -11,7 +11,6 @@ OLS measured in the same process. A chart goes to benchmarks/results/fit_estimat
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import time
 from pathlib import Path
 
@@ -21,13 +20,6 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 ESTIMATORS = {"ols": ("ols", "nonrobust"), "ols_hc3": ("ols", "HC3"), "relative": ("relative", "nonrobust"),
               "relative_hc3": ("relative", "HC3")}
-
-
-def _generator():
-    spec = importlib.util.spec_from_file_location("generate_impact", ROOT / "scripts" / "generate_impact.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def campaign_xr(gen, rng, mat):
@@ -52,7 +44,9 @@ def main(argv=None):
     a = ap.parse_args(argv)
     from labreduce.reductions.impact import breakability_line
 
-    gen = _generator()
+    from labreduce.cli.bench import load_generator
+
+    gen = load_generator("impact")
     rng = np.random.default_rng(7)
     rows = []
     for mat in ("F-CLC", "E-CLC"):

@@ -17,7 +17,6 @@ the settings, the paths written); the table for people and the progress bar go t
 """
 from __future__ import annotations
 
-import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -30,13 +29,6 @@ sys.path.insert(0, str(ROOT))
 SEED = 11
 SLOPE, B_THESIS, RHO = 2.69e-5, 2.32e-5, 3300.0
 MULTIPLES = (0.0, 0.5, 1.0, 2.0, 3.0)
-
-
-def _generator():
-    spec = importlib.util.spec_from_file_location("generate_impact", ROOT / "scripts" / "generate_impact.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def campaign_xr(gen, rng, b_sp):
@@ -76,7 +68,9 @@ def main(argv=None):
     from labreduce.modelselect import SelectionPolicy, compare_intercept
     from labreduce.reductions.impact import breakability_line, impact_group, select_breakability_line
 
-    gen = _generator()
+    from labreduce.cli.bench import load_generator
+
+    gen = load_generator("impact")
     saved = dict(gen.TRUE)
     say = say_for(a.json)
     dest = out_dir(ap, a.out)

@@ -44,6 +44,18 @@ def script_arguments(argv, description: str, full: int, quick: int, unit: str, o
     return ap, a
 
 
+def load_generator(name: str):
+    """The repository's example-data generator ``scripts/generate_<name>.py`` as a module (the Monte Carlo
+    benchmarks draw their synthetic campaigns with it)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / f"generate_{name}.py"
+    spec = importlib.util.spec_from_file_location(f"generate_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def say_for(as_json: bool):
     """``print`` for the scripts' human text: to stderr when stdout carries the JSON document."""
     def say(*a, **k):
