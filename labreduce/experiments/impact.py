@@ -9,7 +9,7 @@ import pandas as pd
 from labreduce.errors import InputError
 from labreduce.experiments import ExperimentKind, register
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, find_workbooks
-from labreduce.modelselect import SELECTION_MEANINGS, selection_policy
+from labreduce.modelselect import SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.reductions.impact import ImpactResult, _no_transition_text, reduce_impact_tables
 
 INSTRUCTIONS = """
@@ -136,6 +136,11 @@ def reduce(path: Path, **settings) -> ImpactResult:
                                  column="setting", expected="one of " + ", ".join(_SETTING_TYPES), got=key)
             try:
                 file_settings[key] = _SETTING_TYPES[key](r["value"])
+                if key in SELECTION_DEFAULTS:  # checked here, where the row can still be named
+                    selection_policy({key: file_settings[key]})
+            except InputError as e:
+                raise InputError(e.message, file=b.source("settings"), sheet="settings", row=int(r["_row"]),
+                                 column="value", expected=e.expected, got=r["value"]) from None
             except ValueError:
                 raise InputError("bad setting value", file=b.source("settings"), sheet="settings",
                                  row=int(r["_row"]), column="value", got=r["value"]) from None

@@ -14,7 +14,7 @@ import pandas as pd
 
 from labreduce.errors import Flag, InputError
 from labreduce.experiments import ExperimentKind, register
-from labreduce.modelselect import SELECTION_MEANINGS
+from labreduce.modelselect import SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, row_error, find_workbooks
 from labreduce.reductions import jet as rj
 from labreduce.reductions.jet import JetResult, Setup, reduce_jet_tables
@@ -143,6 +143,11 @@ def _read_settings(book) -> dict:
             out[key] = _SETTING_TYPES[key](r["value"])
         except (ValueError, TypeError):
             raise row_error(s, i, "value", "bad setting value", got=r["value"]) from None
+        if key in SELECTION_DEFAULTS:  # checked here, where the row can still be named
+            try:
+                selection_policy({key: out[key]})
+            except InputError as e:
+                raise row_error(s, i, "value", e.message, expected=e.expected, got=r["value"]) from None
     return out
 
 
