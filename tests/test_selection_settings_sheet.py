@@ -1,5 +1,5 @@
 """A bad model-selection value in a workbook's 'settings' sheet is exit 2 naming file, sheet, row and column
-(impact and jet; the cyclone's own tests cover it there)."""
+(impact, jet, cyclone)."""
 import pandas as pd
 import pytest
 
@@ -18,11 +18,12 @@ def _sheets(book):
     ("impact", "impact/impact_F-CLC_washed.xlsx", "selection_alpha", "0.7"),
     ("jet", None, "model_selection", "smallest"),
     ("jet", None, "selection_criterion", "bic"),
+    ("cyclone", None, "model_selection", "smallest"),
 ])
 def test_bad_selection_setting_in_the_settings_sheet(tmp_path, capsys, kind, book, setting, value):
     from labreduce.parsers.workbook import write_workbook
 
-    src = RAW / book if book else sorted((RAW / "jet").glob("*.xlsx"))[0]
+    src = RAW / book if book else sorted((RAW / kind).glob("*.xlsx"))[0]
     sheets = _sheets(src)
     old = sheets.get("settings")
     row = pd.DataFrame({"setting": [setting], "value": [value]})

@@ -170,7 +170,9 @@ def _book_settings(book, settings: dict, flags: list[Flag]) -> dict:
                                 got=key)
             try:
                 st[key] = _SETTING_TYPES[key](s["value"].iloc[i])
-            except InputError as e:  # selection_alpha: selection_policy's message, located in the sheet
+                if key in SELECTION_DEFAULTS:  # checked here, where the row can still be named
+                    selection_policy({key: st[key]})
+            except InputError as e:  # selection_policy's message, located in the sheet
                 raise row_error(s, i, "value", e.message, expected=e.expected, field=key,
                                 got=s["value"].iloc[i]) from None
             except ValueError:
