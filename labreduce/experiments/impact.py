@@ -9,7 +9,7 @@ import pandas as pd
 from labreduce.errors import InputError
 from labreduce.experiments import ExperimentKind, register
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, find_workbooks
-from labreduce.modelselect import SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
+from labreduce.modelselect import POLICIES, SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.reductions.impact import ImpactResult, _no_transition_text, reduce_impact_tables
 
 INSTRUCTIONS = """
@@ -464,7 +464,7 @@ def _add_arguments(p):
     p.add_argument("--normal-only", action="store_true", help="fit normal impacts only")
     p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=("relative", "ols"),
                    help="relative (default: WLS for constant relative scatter) or ols")
-    p.add_argument("--model-selection", choices=("simplest", "full"),
+    p.add_argument("--model-selection", choices=POLICIES,
                    help="simplest (default): drop the intercept b_sp when the data do not reject the line through "
                         "the origin; full: always fit the thesis's line with intercept")
 

@@ -14,7 +14,7 @@ import pandas as pd
 
 from labreduce.errors import Flag, InputError
 from labreduce.experiments import ExperimentKind, register
-from labreduce.modelselect import SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
+from labreduce.modelselect import POLICIES, SELECTION_DEFAULTS, SELECTION_MEANINGS, selection_policy
 from labreduce.parsers.workbook import Column, Sheet, WorkbookSchema, read_workbook, row_error, find_workbooks
 from labreduce.reductions import jet as rj
 from labreduce.reductions.jet import JetResult, Setup, reduce_jet_tables
@@ -962,7 +962,7 @@ def _add_arguments(p):
     p.add_argument("--exponents", help="'fit' (default) or x,y for the unification line, e.g. 2,1.7")
     p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=("gls", "ols"),
                    help="fit weighting (default gls)")
-    p.add_argument("--model-selection", choices=("simplest", "full"),
+    p.add_argument("--model-selection", choices=POLICIES,
                    help="simplest (default): the simplest nested jet power law the data do not reject (no "
                         "threshold b_jet, a common exponent); full: always the thesis's form")
 
