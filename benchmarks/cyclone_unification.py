@@ -1,12 +1,12 @@
 #!/usr/bin/env python
 """Which estimator should fit the cyclone unification line R = c_cyc X − b_cyc (Eq 4-3, Fig 4-13)?
 
-Synthetic campaigns of the Table 4-1 matrix (``labreduce.experiments.cyclone.synthetic_campaign``, the generator of
+Synthetic campaigns of the Table 4-1 matrix (``labreduce.kinds.cyclone.kind.synthetic_campaign``, the generator of
 raw_data/cyclone/: c_cyc = 1.67e-6 kg s/m², 6 % log-normal scatter per test, 8 % per pass about a linear decline,
 masses rounded to 1e-4 g, the 12 m/s tests at the balance resolution) are drawn with b_cyc = 0, the generating
 4.95e-5 (Table 6-4) and twice it, a few hundred times each, and reduced to the per-test means R_mean and their SEs
 with the reduction's own functions (``pass_extents``, ``summarise_conditions``). Every campaign's 16 means are then
-fitted by each estimator of ``labreduce.reductions.cyclone.unification_line``:
+fitted by each estimator of ``labreduce.kinds.cyclone.reduction.unification_line``:
 
 * ``ols`` (the thesis; textbook errors, or HC3),
 * ``passes``: WLS with weights 1/SE² of each test's mean over its passes (textbook or HC3 errors),
@@ -43,8 +43,8 @@ ESTIMATORS = (("ols", "nonrobust"), ("ols", "HC3"), ("passes", "nonrobust"), ("p
 
 def campaign_means(seed: int, b_cyc: float) -> pd.DataFrame:
     """Per-test R_mean, R_mean_se, u, μ, d_p of one synthetic campaign, as the reduction computes them."""
-    from labreduce.experiments.cyclone import synthetic_campaign
-    from labreduce.reductions.cyclone import pass_extents, summarise_conditions
+    from labreduce.kinds.cyclone.kind import synthetic_campaign
+    from labreduce.kinds.cyclone.reduction import pass_extents, summarise_conditions
 
     camp = synthetic_campaign(seed=seed, b_cyc=b_cyc)
     parts = []
@@ -63,7 +63,7 @@ def campaign_means(seed: int, b_cyc: float) -> pd.DataFrame:
 
 
 def fit_and_test(m: pd.DataFrame, weighting: str, cov_type: str, floor: float, policy):
-    from labreduce.reductions.cyclone import select_unification, unification_fit
+    from labreduce.kinds.cyclone.reduction import select_unification, unification_fit
 
     full = unification_fit(m.R_mean, m.gas_velocity_m_s, m.d_um * 1e-6, m.solids_loading, ALPHA_H,
                            weighting=weighting, cov_type=cov_type, R_se=m.R_mean_se, r_floor=floor)
@@ -92,7 +92,7 @@ COLUMNS = {
 
 
 def run(repeats: int, seed0: int = SEED0, progress=None) -> pd.DataFrame:
-    from labreduce.modelselect import SelectionPolicy
+    from labreduce.fits.modelselect import SelectionPolicy
 
     policy = SelectionPolicy()
     floor = 1e-4 / 15.0 / np.sqrt(20.0)  # balance resolution over the charge, over √(passes): the reduction's

@@ -51,7 +51,7 @@ def write_export(folder: Path, n_events: int, seed: int = 1, block: int = 1_000_
 
 CHILD = """
 import sys, time, resource
-from labreduce.experiments import dem
+from labreduce.kinds import dem
 t = time.perf_counter()
 res = dem.reduce(sys.argv[1], regions=sys.argv[2], chunksize=int(sys.argv[3]))
 dt = time.perf_counter() - t

@@ -25,7 +25,7 @@ ESTIMATORS = {"ols": ("ols", "nonrobust"), "ols_hc3": ("ols", "HC3"), "relative"
 def campaign_xr(gen, rng, mat):
     cuts = gen.F_CUTS if mat == "F-CLC" else gen.E_CUTS
     sheets = gen.campaign(rng, mat, True, cuts, True, mat == "F-CLC", False, cuts[0])
-    from labreduce.reductions.impact import reduce_impact_tables
+    from labreduce.kinds.impact.reduction import reduce_impact_tables
 
     runs = sheets["runs"].copy()
     runs["_row"] = np.arange(2, len(runs) + 2)
@@ -42,7 +42,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=300)
     a = ap.parse_args(argv)
-    from labreduce.reductions.impact import breakability_line
+    from labreduce.kinds.impact.reduction import breakability_line
 
     from labreduce.cli.bench import load_generator
 

@@ -15,7 +15,7 @@ Campaigns (a few hundred per scenario), with the example generators' parameters:
   20 passes of 8 %).
 
 Printed per estimator: bias and spread of each exponent, coverage of the 95 % intervals, failures, and the time
-per fit as a ratio to log-log OLS in the same process. Also, for the jet, how often labreduce.modelselect keeps
+per fit as a ratio to log-log OLS in the same process. Also, for the jet, how often labreduce.fits.modelselect keeps
 the threshold term. CSV and chart: fit_estimators_jet_cyclone.{csv,png} in --out (default benchmarks/results).
 With --json, stdout is one JSON document (the table as records with each column's meaning, the settings, the
 threshold-keeping rates, the paths written); the table for people and the progress bar go to stderr.
@@ -36,7 +36,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from labreduce.errors import InputError  # noqa: E402
+from labreduce.core.errors import InputError  # noqa: E402
 from labreduce.fits.powerlaw import fit_power_law_loglinear, fit_power_law_nls  # noqa: E402
 
 ALPHA, RHO_P, C_JET, B_JET = 2.69e-5, 3300.0, 5.53e-7, 1.10e-9  # Tables 3-3, 2-4, 6-4
@@ -66,8 +66,8 @@ def jet_truth(b: float) -> np.ndarray:
 
 
 def cyclone_design():
-    from labreduce.experiments.cyclone import TABLE_4_1
-    from labreduce.reductions.breakage import representative_size
+    from labreduce.kinds.cyclone.kind import TABLE_4_1
+    from labreduce.physics.breakage import representative_size
 
     rows = []
     lo, hi = TABLE_4_1["velocity_loading"]["cut"]
@@ -90,7 +90,7 @@ def _timed(f, *a, **k):
 
 
 def fit_all_jet(R, sigma):
-    from labreduce.reductions.jet import fit_offset_power_law
+    from labreduce.kinds.jet.reduction import fit_offset_power_law
 
     xs = {"u_jet": U, "d_or": D}
     res = {}
@@ -146,9 +146,9 @@ def main(argv=None):
 
     say = say_for(a.json)
     out = out_dir(ap, a.out)
-    from labreduce.modelselect import compare_threshold
-    from labreduce.reductions.cyclone import THESIS_EXPONENTS
-    from labreduce.experiments.cyclone import model_mean_R
+    from labreduce.fits.modelselect import compare_threshold
+    from labreduce.kinds.cyclone.reduction import THESIS_EXPONENTS
+    from labreduce.kinds.cyclone.kind import model_mean_R
 
     rng = np.random.default_rng(SEED)
     rows, kept = [], {}
@@ -215,7 +215,7 @@ def chart(ok: pd.DataFrame, dest: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from labreduce.io import save_figure
+    from labreduce.core.io import save_figure
 
     panels = list(ok.groupby(["scenario", "exponent"]).groups)
     ncol = 4

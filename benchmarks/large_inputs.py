@@ -165,11 +165,11 @@ def main(argv=None) -> None:
                     help="also reduce a --huge-mb impact runs.csv (minutes)")
     a = ap.parse_args(argv)
 
-    from labreduce import experiments
-    from labreduce.errors import InputError
-    from labreduce.experiments.jet import SCHEMA, validate_weighings
-    from labreduce.parsers.psd import read_psd
-    from labreduce.parsers.workbook import read_workbook
+    from labreduce import kinds
+    from labreduce.core.errors import InputError
+    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.readers.psd import read_psd
+    from labreduce.readers.workbook import read_workbook
 
     tmp = Path(tempfile.mkdtemp(prefix="labreduce_large_"))
     d = a.keep or tmp
@@ -181,7 +181,7 @@ def main(argv=None) -> None:
             rows.append((f"jet weighing log {a.years:g} y ({fmt}), read", p,
                          lambda p=p: len(validate_weighings(read_workbook(p, SCHEMA)["weighings"]))))
             rows.append((f"jet weighing log {a.years:g} y ({fmt}), reduce", p,
-                         lambda p=p: experiments.get("jet").reduce(p)))
+                         lambda p=p: kinds.get("jet").reduce(p)))
         p = write_mastersizer_csv(d / "mastersizer_10k.csv", a.records)
         rows.append((f"Mastersizer wide CSV, {a.records} records, read", p, lambda p=p: len(read_psd(p).records)))
         rows.append((f"Mastersizer wide CSV, {a.records} records, psd stats", p, lambda p=p: _stats(p)))
@@ -189,7 +189,7 @@ def main(argv=None) -> None:
         rows.append((f"{a.huge_mb:g} MB random bytes as a PSD CSV", p, lambda p=p: read_psd(p)))
         if a.huge_sheet:
             p = write_huge_runs_sheet(d / "huge_runs", a.huge_mb)
-            rows.append((f"{a.huge_mb:g} MB impact runs.csv, reduce", p, lambda p=p: experiments.get("impact").reduce(p)))
+            rows.append((f"{a.huge_mb:g} MB impact runs.csv, reduce", p, lambda p=p: kinds.get("impact").reduce(p)))
         print(f"{'input':58s} {'size MB':>8s} {'seconds':>8s} {'peak MB':>8s}  outcome", flush=True)
         for label, p, fn in rows:
             size = sum(f.stat().st_size for f in ([p] if p.is_file() else p.rglob("*"))) / 1e6

@@ -32,7 +32,7 @@ MULTIPLES = (0.0, 0.5, 1.0, 2.0, 3.0)
 
 
 def campaign_xr(gen, rng, b_sp):
-    from labreduce.reductions.impact import reduce_impact_tables
+    from labreduce.kinds.impact.reduction import reduce_impact_tables
 
     gen.TRUE[("F-CLC", True)] = (SLOPE, b_sp, 0.0)
     sheets = gen.campaign(rng, "F-CLC", True, gen.F_CUTS, False, False, False, None)
@@ -65,8 +65,8 @@ def main(argv=None):
                              "chart")
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
-    from labreduce.modelselect import SelectionPolicy, compare_intercept
-    from labreduce.reductions.impact import breakability_line, impact_group, select_breakability_line
+    from labreduce.fits.modelselect import SelectionPolicy, compare_intercept
+    from labreduce.kinds.impact.reduction import breakability_line, impact_group, select_breakability_line
 
     from labreduce.cli.bench import load_generator
 

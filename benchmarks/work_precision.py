@@ -21,7 +21,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from labreduce import pbm_grid  # noqa: E402
+from labreduce.pbm import grid as pbm_grid  # noqa: E402
 
 
 def main(argv=None):
@@ -52,7 +52,7 @@ def write(results, out: Path, suffix: str, table: bool):
     import matplotlib
 
     matplotlib.use("Agg")
-    from labreduce.io import save_figure
+    from labreduce.core.io import save_figure
 
     out.mkdir(parents=True, exist_ok=True)
     pbm_grid.write_table(results, out / f"work_precision{suffix}.json")

@@ -40,7 +40,7 @@ def lognormal_fractions(edges_um, median, sigma_g):
 
 
 def initial_psd(edges_um):
-    from labreduce.pbm.validate import d_saut_um
+    from labreduce.kinds.jet.validation import d_saut_um
 
     s_coarse = math.exp(math.log(341 / 170) / (2 * 1.2816))
     coarse = lognormal_fractions(edges_um, 271.0, s_coarse)
@@ -56,7 +56,7 @@ def initial_psd(edges_um):
 
 def main() -> int:
     from labreduce.pbm import cases
-    from labreduce.pbm.validate import validate
+    from labreduce.kinds.jet.validation import validate
 
     edges = np.asarray(cases.validation_edges_um())
     x0, w = initial_psd(edges)

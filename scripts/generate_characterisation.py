@@ -3,7 +3,7 @@
 
 - indentation/F-CLC/*.csv|*.txt: 12 Berkovich indents at 25 mN whose per-indent E and H have exactly the mean and CV
   of Table 2-5 (E = 192.5 GPa, CV 3 %; H = 5.2 GPa, CV 9 %), made by running the Oliver-Pharr relations forward
-  (:func:`labreduce.reductions.indentation.forward_indent`), sampled at 10 Hz at 5 mN/s with a 5 s hold, with
+  (:func:`labreduce.kinds.indentation.reduction.forward_indent`), sampled at 10 Hz at 5 mN/s with a 5 s hold, with
   depth noise 0.3 nm and load noise 5 µN; plus two 75 mN and one 150 mN indents whose unloading starts with a
   negative slope (depth still growing while the load falls), as the thesis saw at 75 and 150 mN. Half of the
   files are CSV (Depth (nm), Load (mN), Time (s)), half tab-separated TXT (Displacement [um], Force [uN], Time [s]).
@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.io import write_text
-from labreduce.reductions.indentation import forward_indent
+from labreduce.core.io import write_text
+from labreduce.kinds.indentation.reduction import forward_indent
 
 SEED = 20190701
 RATE_N_S = 5e-3  # 5 mN/s loading and unloading (thesis Section 2.3.4.4)
@@ -125,7 +125,7 @@ def generate_indentation(out: Path, rng) -> None:
                                                          pop_in=(rng.uniform(8e-3, 18e-3), 150e-9))
     import openpyxl
 
-    from labreduce.io import atomic_path
+    from labreduce.core.io import atomic_path
 
     wb = openpyxl.Workbook()
     wb.remove(wb.active)

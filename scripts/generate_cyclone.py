@@ -4,7 +4,7 @@
 Mean extent per pass from the cyclone correlation with the Table 6-4 constants (c_cyc = 1.67e-6 kg s/m²,
 b_cyc = 4.95e-5, αH/K_c² = 2.69e-5 m²/J; exponents u³ d_p⁻¹ μ^−0.2 of Eq 4-3), a linear decline over 20
 passes, handling losses, filter gain, and masses rounded to the 1e-4 g balance; the 12 m/s tests at the balance
-resolution as the thesis observed. Fixed seed, so reruns give the same numbers. See labreduce.experiments.cyclone.
+resolution as the thesis observed. Fixed seed, so reruns give the same numbers. See labreduce.kinds.cyclone.kind.
 synthetic_campaign for the model.
 
     python scripts/generate_cyclone.py [--out raw_data/cyclone] [--seed 4] [--model line|power]
@@ -16,7 +16,7 @@ intercept test; benchmarks/cyclone_unification.py draws such campaigns in memory
 import argparse
 from pathlib import Path
 
-from labreduce.experiments.cyclone import write_synthetic_campaign
+from labreduce.kinds.cyclone.kind import write_synthetic_campaign
 
 
 def main():

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.parsers.workbook import write_workbook
-from labreduce.reductions.breakage import cutoff_sieve, representative_size
-from labreduce.reductions.impact import chipping_extent
+from labreduce.readers.workbook import write_workbook
+from labreduce.physics.breakage import cutoff_sieve, representative_size
+from labreduce.kinds.impact.reduction import chipping_extent
 
 SEED = 20190301
 MATERIALS = {"F-CLC": 3300.0, "E-CLC": 3000.0}

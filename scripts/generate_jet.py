@@ -167,7 +167,7 @@ def fluidisation_curve(rng: np.random.Generator) -> pd.DataFrame:
 
 
 def write(out: Path, seed: int = SEED) -> list[Path]:
-    from labreduce.parsers.workbook import write_workbook
+    from labreduce.readers.workbook import write_workbook
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

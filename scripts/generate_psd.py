@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from labreduce.io import write_text
+from labreduce.core.io import write_text
 from labreduce.psd.debris import THESIS_BETAS, debris_psd_fractions
 
 SEED = 20190603

@@ -21,10 +21,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def render(campaign: Path, out: Path) -> list[Path]:
-    from labreduce import experiments
-    from labreduce.reports.campaign import render_campaign_reports
+    from labreduce import kinds
+    from labreduce.campaign.report import render_campaign_reports
 
-    results = [(kind, kind.reduce(folder)) for kind, folder in experiments.find_in_campaign(campaign)]
+    results = [(kind, kind.reduce(folder)) for kind, folder in kinds.find_in_campaign(campaign)]
     return render_campaign_reports(campaign, results, out)
 
 

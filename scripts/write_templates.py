@@ -5,15 +5,15 @@
 """
 from pathlib import Path
 
-from labreduce import experiments
-from labreduce.parsers.workbook import write_template
+from labreduce import kinds
+from labreduce.readers.workbook import write_template
 
 OUT = Path(__file__).resolve().parents[1] / "templates"
 
 
 def main():
     OUT.mkdir(exist_ok=True)
-    for k in experiments.discover().values():
+    for k in kinds.discover().values():
         if k.schema is not None:
             p = write_template(OUT / f"{k.name}_template.xlsx", k.schema)
             print(f"wrote {p}")

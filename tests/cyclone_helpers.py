@@ -1,11 +1,11 @@
 """Shared helpers of the cyclone tests: the reduction's own per-test means of an in-memory synthetic campaign.
 
 Many-seed tests cannot afford to write and read a campaign per seed (~0.1 s each), so they start from
-:func:`labreduce.experiments.cyclone.synthetic_campaign`'s sheets and run the reduction's own functions from the
-passes on: :func:`~labreduce.reductions.cyclone.pass_extents` (debris at the balance resolution excluded),
-:func:`~labreduce.reductions.cyclone.summarise_conditions` (R_mean and its SE, ``mean_extent_se`` about each test's
+:func:`labreduce.kinds.cyclone.kind.synthetic_campaign`'s sheets and run the reduction's own functions from the
+passes on: :func:`~labreduce.kinds.cyclone.reduction.pass_extents` (debris at the balance resolution excluded),
+:func:`~labreduce.kinds.cyclone.reduction.summarise_conditions` (R_mean and its SE, ``mean_extent_se`` about each test's
 trend, parallel lines after a wall cleaning), the reduction's resolution floor of a mean, and
-:func:`~labreduce.reductions.cyclone.fit_across_conditions` with the product's default settings. What it leaves out
+:func:`~labreduce.kinds.cyclone.reduction.fit_across_conditions` with the product's default settings. What it leaves out
 is the reading and validation of the workbooks (the conditions' set points are the generator's truth) and the
 exclusion of passes above the fragmentation threshold R′, which the generator's extents never reach;
 test_cyclone_model_selection.py::test_helper_fits_the_line_the_reduction_fits checks it against ``reduce``.
@@ -17,9 +17,9 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from labreduce.experiments.cyclone import DEFAULT_SETTINGS, _mean_extent_resolution
-from labreduce.modelselect import SelectionPolicy
-from labreduce.reductions.cyclone import (fit_across_conditions, pass_extents, summarise_conditions,
+from labreduce.kinds.cyclone.kind import DEFAULT_SETTINGS, _mean_extent_resolution
+from labreduce.fits.modelselect import SelectionPolicy
+from labreduce.kinds.cyclone.reduction import (fit_across_conditions, pass_extents, summarise_conditions,
                                           unification_errors)
 
 ALPHA_H = DEFAULT_SETTINGS["breakability_m2_J"]

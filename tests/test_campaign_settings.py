@@ -16,28 +16,28 @@ def campaign(tmp_path_factory):
 
 
 def test_each_kind_gets_only_its_settings():
-    from labreduce import experiments
+    from labreduce import kinds
 
-    route = experiments.route_settings({"model_selection": "full", "window_start": 0.1, "window_end": 0.2})
-    assert route(experiments.get("impact")) == {"model_selection": "full"}
-    assert route(experiments.get("dem")) == {"window_start": 0.1, "window_end": 0.2}
-    assert route(experiments.get("psd")) == {}
+    route = kinds.route_settings({"model_selection": "full", "window_start": 0.1, "window_end": 0.2})
+    assert route(kinds.get("impact")) == {"model_selection": "full"}
+    assert route(kinds.get("dem")) == {"window_start": 0.1, "window_end": 0.2}
+    assert route(kinds.get("psd")) == {}
 
 
 def test_every_kind_declares_its_settings():
     """Without a declaration a kind would get every setting again; each reduce() accepts what it declares."""
-    from labreduce import experiments
+    from labreduce import kinds
 
-    for name, kind in experiments.discover().items():
+    for name, kind in kinds.discover().items():
         assert kind.known_settings(), name
 
 
 def test_unknown_setting_is_refused_naming_it():
-    from labreduce import experiments
-    from labreduce.errors import InputError
+    from labreduce import kinds
+    from labreduce.core.errors import InputError
 
     with pytest.raises(InputError) as e:
-        experiments.route_settings({"modle_selection": "full"})
+        kinds.route_settings({"modle_selection": "full"})
     assert e.value.field == "modle_selection"
 
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.parsers.indentation import IndentCurve, read_indentation_file
-from labreduce.reductions import indentation as ind
+from labreduce.readers.indentation import IndentCurve, read_indentation_file
+from labreduce.kinds.indentation import reduction as ind
 
 ROOT = Path(__file__).resolve().parents[1]
 

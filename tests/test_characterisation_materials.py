@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.io import sha256
-from labreduce.materials import MaterialRecord, load_materials, materials_table
+from labreduce.core.io import sha256
+from labreduce.campaign.materials import MaterialRecord, load_materials, materials_table
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.reductions import porosimetry as por
+from labreduce.kinds.porosimetry import reduction as por
 
 ROOT = Path(__file__).resolve().parents[1]
 

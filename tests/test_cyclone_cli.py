@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.experiments.cyclone import TABLE_6_4_GEOMETRY, synthetic_campaign, write_synthetic_campaign
-from labreduce.parsers.workbook import write_workbook
+from labreduce.kinds.cyclone.kind import TABLE_6_4_GEOMETRY, synthetic_campaign, write_synthetic_campaign
+from labreduce.readers.workbook import write_workbook
 
 
 @pytest.fixture()
@@ -205,7 +205,7 @@ def test_template_has_table_6_4_geometry_and_reduces(tmp_path, capsys):
 
 def test_run_picks_up_cyclone_folder(camp, tmp_path, capsys):
     from labreduce.reports.checks import pdf_text
-    from labreduce.reports.format import fmt_number
+    from labreduce.core.format import fmt_number
 
     out = tmp_path / "reports"
     assert main(["run", str(camp.parent), "--out", str(out)]) == 0

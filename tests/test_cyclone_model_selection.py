@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from labreduce.errors import InputError
-from labreduce.experiments.cyclone import reduce, synthetic_campaign, write_synthetic_campaign
-from labreduce.modelselect import SelectionPolicy
+from labreduce.core.errors import InputError
+from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign, write_synthetic_campaign
+from labreduce.fits.modelselect import SelectionPolicy
 from labreduce.physics.cyclone import lumped_group
-from labreduce.reductions.cyclone import select_unification, unification_fit
+from labreduce.kinds.cyclone.reduction import select_unification, unification_fit
 
 from cyclone_helpers import default_unification
 
@@ -61,8 +61,8 @@ def intercept_truths(tmp_path_factory):
 
 
 def _kernel(res):
-    from labreduce.experiments import get
-    from labreduce.kernels.export import kernels_from_results
+    from labreduce.kinds import get
+    from labreduce.campaign.kernels import kernels_from_results
 
     return kernels_from_results([(get("cyclone"), res)]).find("cyclone")
 
@@ -70,7 +70,7 @@ def _kernel(res):
 def _section_text(res, full: bool = False) -> str:
     """Text of the report section "Unification line and cyclone kernel": its blocks before the figure
     (``kernel_section_blocks``, what report_sections puts there), or with ``full`` the section of report_sections."""
-    from labreduce.experiments.cyclone import kernel_section_blocks
+    from labreduce.kinds.cyclone.kind import kernel_section_blocks
 
     blocks = (next(s for s in res.report_sections() if s.title == "Unification line and cyclone kernel").blocks
               if full else kernel_section_blocks(res))
@@ -294,7 +294,7 @@ def test_selection_alpha_gets_the_message_of_the_other_kinds(one_origin, tmp_pat
 def test_a_fit_no_selection_looked_at_says_so(one_origin):
     import dataclasses
 
-    from labreduce.experiments.cyclone import kernel_section_blocks
+    from labreduce.kinds.cyclone.kind import kernel_section_blocks
 
     _, res = one_origin
     c = res.conditions[res.conditions["in_fits"]]

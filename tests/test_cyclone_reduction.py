@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from labreduce.physics.cyclone import lumped_group, transition_velocity
-from labreduce.reductions.cyclone import (_levels, chaining_differences, cumulative_extent, gas_density,
+from labreduce.kinds.cyclone.reduction import (_levels, chaining_differences, cumulative_extent, gas_density,
                                           inlet_velocity, joint_power_law, one_variable_index, pass_extents,
                                           pass_trend, solids_loading, unification_fit)
 

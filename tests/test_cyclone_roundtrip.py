@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from labreduce.experiments.cyclone import reduce, synthetic_campaign, write_synthetic_campaign
-from labreduce.reductions.cyclone import joint_power_law, one_variable_index, unification_fit
+from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign, write_synthetic_campaign
+from labreduce.kinds.cyclone.reduction import joint_power_law, one_variable_index, unification_fit
 
 from cyclone_helpers import campaign_means
 
@@ -175,7 +175,7 @@ def test_pass_chaining_in_generated_data(example):
 
 
 def test_generator_is_byte_reproducible(tmp_path):
-    from labreduce.io import sha256
+    from labreduce.core.io import sha256
 
     for f in write_synthetic_campaign(tmp_path, seed=4, model="line"):
         assert sha256(f) == sha256(ROOT / "raw_data" / "cyclone" / f.name), f.name
@@ -183,9 +183,9 @@ def test_generator_is_byte_reproducible(tmp_path):
 
 @pytest.mark.parametrize("policy", ["simplest", "full"])
 def test_kernel_entry_loads_and_evaluates_like_the_fit(example, example_full, policy):
-    from labreduce.experiments import get
+    from labreduce.kinds import get
     from labreduce.kernels.evaluate import evaluate, threshold
-    from labreduce.kernels.export import kernels_from_results
+    from labreduce.campaign.kernels import kernels_from_results
 
     res = example if policy == "simplest" else example_full
     ks = kernels_from_results([(get("cyclone"), res)])

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labreduce.errors import InputError
-from labreduce.experiments.cyclone import reduce, synthetic_campaign
+from labreduce.core.errors import InputError
+from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign
 from labreduce.fits.linear import fit_line
-from labreduce.modelselect import SelectionPolicy
+from labreduce.fits.modelselect import SelectionPolicy
 from labreduce.physics.cyclone import lumped_group
-from labreduce.reductions.cyclone import (mean_extent_se, pass_trend, select_unification, unification_fit,
+from labreduce.kinds.cyclone.reduction import (mean_extent_se, pass_trend, select_unification, unification_fit,
                                           unification_line)
 
 from cyclone_helpers import campaign_means

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from labreduce.reductions import dem as D
+from labreduce.kinds.dem import reduction as D
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "raw_data" / "dem"
@@ -66,7 +66,7 @@ def expected_regions(sim: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def campaign():
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     return E.reduce(RAW)
 
@@ -87,7 +87,7 @@ def test_regional_extents_match_the_analytic_design(campaign, sim):
 
 
 def test_window_excludes_the_transient_and_given_window_changes_the_answer(campaign):
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     sim = G.SIMULATIONS[1]
     base = {s.name: s for s in campaign.simulations}[sim["name"]]
@@ -101,7 +101,7 @@ def test_window_excludes_the_transient_and_given_window_changes_the_answer(campa
 
 
 def test_streaming_in_small_chunks_equals_reading_whole():
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     folder = RAW / "u20_mu0.3_d377"
     whole = E.reduce(folder, regions=RAW / "regions.toml", chunksize=10 ** 9).simulations[0]
@@ -137,7 +137,7 @@ def _write_sim(dest: Path, sim: dict, mirror_pp: bool = False, fmt: str = "edem"
 
 
 def test_mirrored_pp_rows_count_once_and_liggghts_equals_csv(tmp_path):
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     sim = G.SIMULATIONS[4]  # μ = 1: many P-P collisions
     regions = RAW / "regions.toml"
@@ -157,7 +157,7 @@ def test_mirrored_pp_rows_count_once_and_liggghts_equals_csv(tmp_path):
 def test_collision_averaging_equals_region_averaging_when_angles_are_uniform():
     # with one angle per region and type above threshold the two averagings coincide; region 1 P-W has
     # several angles, so they differ there and only there
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     folder = RAW / "u20_mu0.1_d377"
     reg = E.reduce(folder, averaging="region").simulations[0].regional.set_index("region")
@@ -189,11 +189,11 @@ def test_power_law_across_simulations_is_the_log_linear_least_squares(campaign):
 
 
 def test_kernel_is_simulation_derived_and_evaluates_to_the_fit(campaign):
-    from labreduce import experiments
+    from labreduce import kinds
     from labreduce.kernels.evaluate import evaluate
-    from labreduce.kernels.export import kernels_from_results
+    from labreduce.campaign.kernels import kernels_from_results
 
-    ks = kernels_from_results([(experiments.get("dem"), campaign)])
+    ks = kernels_from_results([(kinds.get("dem"), campaign)])
     assert not ks.provenance.get("skipped")
     (k,) = [k for k in ks.kernels if k.name == "cyclone_cfd_dem"]
     assert k.source == "simulation" and k.type == "cyclone"
@@ -232,7 +232,7 @@ def test_overall_extent_is_the_series_product():
 
 
 def test_coupling_force_that_settles_later_moves_the_window(tmp_path):
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     sim = G.SIMULATIONS[1]
     d = _write_sim(tmp_path / "s", sim)
@@ -247,7 +247,7 @@ def test_coupling_force_that_settles_later_moves_the_window(tmp_path):
 
 def test_aggregated_particle_counts_give_the_same_wear(tmp_path):
     # a bin-group export (time, region, number of particles, mean speed) instead of one row per particle
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     sim = G.SIMULATIONS[0]
     d = _write_sim(tmp_path / "s", sim)
@@ -281,7 +281,7 @@ from hypothesis import given, settings as hsettings, strategies as st  # noqa: E
 @hsettings(max_examples=4, deadline=None)
 @given(chunk=st.integers(min_value=13, max_value=400))
 def test_any_chunk_size_gives_the_same_answer(chunk):
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     folder = RAW / "u20_mu1_d377"
     ref = _reference_u20_mu1()
@@ -294,7 +294,7 @@ _REF = {}
 
 
 def _reference_u20_mu1():
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     if "r" not in _REF:
         _REF["r"] = E.reduce(RAW / "u20_mu1_d377", regions=RAW / "regions.toml", chunksize=10 ** 9).simulations[0]
@@ -303,7 +303,7 @@ def _reference_u20_mu1():
 
 def test_geometric_wall_contact_count_gives_the_same_extents():
     # the thesis's N_p,w: particles whose centre is within one particle size of the wall (wall_radius profile)
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     res = E.reduce(RAW, wall_contact="geometry")
     for s in res.simulations:
@@ -318,8 +318,8 @@ def test_geometric_wall_contact_count_gives_the_same_extents():
 def test_region_labels_in_the_exports_need_no_regions_file(tmp_path):
     # exports that already carry a region column (e.g. EDEM bin groups): regions come from the labels and
     # both mechanisms count everywhere; the per-mechanism regional extents are unchanged
-    from labreduce.experiments import dem as E
-    from labreduce.parsers import dem as P
+    from labreduce.kinds import dem as E
+    from labreduce.readers import dem as P
 
     sim = G.SIMULATIONS[3]
     src = _write_sim(tmp_path / "src", sim)

@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.errors import InputError
-from labreduce.parsers import dem as P
+from labreduce.core.errors import InputError
+from labreduce.readers import dem as P
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "raw_data" / "dem"
@@ -193,7 +193,7 @@ def test_missing_feed_rate_is_an_input_error(capsys, sim):
 
 def test_separate_pw_and_pp_files_with_constant_type(tmp_path):
     # EDEM can export P-W and P-P collisions to separate files without a type column
-    from labreduce.experiments import dem as E
+    from labreduce.kinds import dem as E
 
     src = RAW / SIM
     d = tmp_path / "split"

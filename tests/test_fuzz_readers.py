@@ -23,8 +23,8 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from conftest import RAW
-from labreduce import experiments
-from labreduce.errors import InputError
+from labreduce import kinds
+from labreduce.core.errors import InputError
 
 FEW = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture],
                derandomize=True, phases=[Phase.explicit, Phase.generate])
@@ -99,7 +99,7 @@ def _key(v):
 def _json(result):
     import json
 
-    from labreduce.io import dumps_json
+    from labreduce.core.io import dumps_json
 
     return _strip(json.loads(dumps_json(result.to_json())))
 
@@ -138,7 +138,7 @@ def cyclone_book(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def cyclone_reference(cyclone_book):
-    return _canonical(_json(experiments.get("cyclone").reduce(cyclone_book)))
+    return _canonical(_json(kinds.get("cyclone").reduce(cyclone_book)))
 
 
 @SLOW
@@ -155,7 +155,7 @@ def test_cyclone_row_order_and_mass_unit(cyclone_book, cyclone_reference, tmp_pa
             for c in [c for c in df.columns if c.startswith("m_") and c.endswith("_g")]:
                 df = _scale_column(df, c, c[:-2] + "_mg", 1000.0)
         _write(df, d / f"{sheet}.csv")
-    _assert_same(cyclone_reference, _canonical(_json(experiments.get("cyclone").reduce(d))))
+    _assert_same(cyclone_reference, _canonical(_json(kinds.get("cyclone").reduce(d))))
 
 
 # ----------------------------------------------------------------------------------------------------------- jet
@@ -167,7 +167,7 @@ def jet_book(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def jet_reference(jet_book):
-    return _canonical(_json(experiments.get("jet").reduce(jet_book)))
+    return _canonical(_json(kinds.get("jet").reduce(jet_book)))
 
 
 @SLOW
@@ -183,13 +183,13 @@ def test_jet_row_order_and_mass_unit(jet_book, jet_reference, tmp_path_factory, 
     fc = _csv(d / "fluidisation_curve.csv")
     _write(fc.iloc[rng.permutation(len(fc))], d / "fluidisation_curve.csv")
     # 1e-7: the NLS power-law fit stops at its own tolerance, and g -> mg -> g moves inputs by an ulp
-    _assert_same(jet_reference, _canonical(_json(experiments.get("jet").reduce(d))), rel=1e-7)
+    _assert_same(jet_reference, _canonical(_json(kinds.get("jet").reduce(d))), rel=1e-7)
 
 
 def _read_jet(d):
     """The jet reader: the workbook schema, then the weighing-log checks (the reduction itself is not run)."""
-    from labreduce.experiments.jet import SCHEMA, validate_weighings
-    from labreduce.parsers.workbook import read_workbook
+    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.readers.workbook import read_workbook
 
     validate_weighings(read_workbook(d, SCHEMA)["weighings"])
 
@@ -210,7 +210,7 @@ def test_jet_cell_corruption_gives_input_error_only(jet_book, tmp_path_factory, 
 @FEW
 @given(seed=st.integers(0, 2**31 - 1))
 def test_porosimetry_row_order_and_density_unit(tmp_path_factory, seed):
-    kind = experiments.get("porosimetry")
+    kind = kinds.get("porosimetry")
     src = RAW / "characterisation" / "porosimetry"
     ref = _json(kind.reduce(src))
     d = tmp_path_factory.mktemp("por")
@@ -225,7 +225,7 @@ def test_porosimetry_row_order_and_density_unit(tmp_path_factory, seed):
 @FEW
 @given(seed=st.integers(0, 2**31 - 1))
 def test_edx_row_order(tmp_path_factory, seed):
-    kind = experiments.get("edx")
+    kind = kinds.get("edx")
     src = RAW / "characterisation" / "edx"
     ref = _json(kind.reduce(src))
     d = tmp_path_factory.mktemp("edx")
@@ -244,7 +244,7 @@ def test_characterisation_cell_corruption_gives_input_error_only(tmp_path_factor
     df = _csv(src)
     df.iloc[row % len(df), col % len(df.columns)] = value
     _write(df, d / src.name)
-    _outcome(lambda: experiments.get(kind_name).reduce(d))
+    _outcome(lambda: kinds.get(kind_name).reduce(d))
 
 
 # ------------------------------------------------------------------------------------------------------ DEM
@@ -254,7 +254,7 @@ DEM_REGIONS = CORPUS / "dem" / "regions.toml"
 
 
 def _dem(folder):
-    return experiments.get("dem").reduce(folder, regions=str(DEM_REGIONS))
+    return kinds.get("dem").reduce(folder, regions=str(DEM_REGIONS))
 
 
 @pytest.fixture(scope="module")
@@ -337,7 +337,7 @@ def _curve_text(h_m, p_N, depth_unit="nm", load_unit="mN", p_max_mN=25.0) -> str
                                                                                 ("um", "mN")]))
 def test_indentation_valid_curves_reduce_and_units_do_not_matter(tmp_path_factory, E, H, units):
     """Random valid curves always reduce; the same curve in nm/mN and in another unit pair gives the same E, H."""
-    kind = experiments.get("indentation")
+    kind = kinds.get("indentation")
     h, p = _op_curve(E, H, 25.0)
     a = tmp_path_factory.mktemp("ind_a")
     (a / "X-CLC-25mN-01.csv").write_text(_curve_text(h, p), encoding="utf-8")
@@ -361,4 +361,4 @@ def test_indentation_cell_corruption_gives_input_error_only(tmp_path_factory, ro
     body[row % len(body)] = buf.getvalue()
     d = tmp_path_factory.mktemp("ind_c")
     (d / src.name).write_text("\n".join(lines[: k + 1] + body) + "\n", encoding="utf-8")
-    _outcome(lambda: experiments.get("indentation").reduce(d))
+    _outcome(lambda: kinds.get("indentation").reduce(d))

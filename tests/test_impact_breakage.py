@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from labreduce.reductions.breakage import extent_of_breakage
-from labreduce.reductions.impact import schumann_curve
+from labreduce.physics.breakage import extent_of_breakage
+from labreduce.kinds.impact.reduction import schumann_curve
 
 
 def test_definitions_on_a_hand_case():

@@ -24,8 +24,8 @@ def generator():
 
 
 def _reduce(g, seed, b_sp, **settings):
-    import labreduce.experiments.impact  # noqa: F401  (attaches the kernels and report methods)
-    from labreduce.reductions.impact import reduce_impact_tables
+    import labreduce.kinds.impact.kind  # noqa: F401  (attaches the kernels and report methods)
+    from labreduce.kinds.impact.reduction import reduce_impact_tables
 
     saved = dict(g.TRUE)
     g.TRUE[("F-CLC", True)] = (SLOPE, b_sp, 0.0)
@@ -113,7 +113,7 @@ def test_a_real_intercept_is_kept_and_recovered(generator):
 def test_test_and_interval_agree_on_the_example(capsys):
     """The HC3 Wald F-test is the squared t-test of b_sp: the intercept is dropped exactly when its 95 % interval
     contains zero."""
-    from labreduce.experiments.impact import reduce
+    from labreduce.kinds.impact.kind import reduce
 
     r = reduce(RAW / "impact")
     for f in r.fits:
@@ -137,8 +137,8 @@ def test_test_and_interval_agree_on_small_samples():
     """At n = 6..12 a z-interval would be narrower than the F(1, n − 2) test: the robust intervals are Student t, so
     'intercept dropped' and 'its 95 % interval contains zero' are the same statement for every sample."""
     from labreduce.fits.linear import fit_line
-    from labreduce.modelselect import SelectionPolicy
-    from labreduce.reductions.impact import select_breakability_line
+    from labreduce.fits.modelselect import SelectionPolicy
+    from labreduce.kinds.impact.reduction import select_breakability_line
 
     rng = np.random.default_rng(0)
     for _ in range(200):

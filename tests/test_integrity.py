@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from conftest import RAW
-from labreduce.io import PARTIAL_TAG, atomic_path, remove_partials, safe_name, write_text
+from labreduce.core.io import PARTIAL_TAG, atomic_path, remove_partials, safe_name, write_text
 
 
 def test_atomic_write_leaves_old_file_on_failure(tmp_path):

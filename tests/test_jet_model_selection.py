@@ -51,7 +51,7 @@ FULL = {"B_JET": 2.5e-9, "Y_EXP": 1.0, "C_JET": 5.53e-7 * 0.005 ** 0.7}
 
 @pytest.fixture(scope="module")
 def no_b(tmp_path_factory):
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     d, truth = _campaign(tmp_path_factory, "no_b", **NO_B)
     return d, jet.reduce(d, sensitivity=False), truth
@@ -118,7 +118,7 @@ def test_no_threshold_json_and_reports_say_which_model_is_used(no_b):
 
 
 def test_common_exponent_truth_keeps_x_equal_y(tmp_path_factory):
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     d, truth = _campaign(tmp_path_factory, "common", **NO_B_COMMON)
     r = jet.reduce(d, sensitivity=False).experiments[0]
@@ -136,7 +136,7 @@ def test_common_exponent_truth_keeps_x_equal_y(tmp_path_factory):
 
 
 def test_clear_threshold_and_different_exponents_keep_the_full_form(tmp_path_factory):
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     d, truth = _campaign(tmp_path_factory, "full", **FULL)
     res = jet.reduce(d, sensitivity=False)
@@ -161,8 +161,8 @@ def test_clear_threshold_and_different_exponents_keep_the_full_form(tmp_path_fac
 def test_model_selection_full_restores_the_thesis_form(no_b):
     """On the b = 0 campaign, model_selection=full gives the offset power law's exponents and the line with an
     intercept, exactly as fitted directly."""
-    from labreduce.experiments import jet
-    from labreduce.reductions.jet import fit_unification, jet_rate_covariance
+    from labreduce.kinds import jet
+    from labreduce.kinds.jet.reduction import fit_unification, jet_rate_covariance
 
     d, simplest, _ = no_b
     r = jet.reduce(d, sensitivity=False, model_selection="full").experiments[0]
@@ -209,7 +209,7 @@ def test_cli_model_selection_option_and_setting(no_b, capsys):
 def test_sensitivity_rows_keep_the_main_form(tmp_path_factory):
     """Every steady-state reading re-reduces with the main result's exponents and line form (b_jet = 0 here),
     and says what its own threshold test gives."""
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     d, _ = _campaign(tmp_path_factory, "sens", **NO_B)
     r = jet.reduce(d).experiments[0]
@@ -238,7 +238,7 @@ def _table(rng, x, y, b=0.0, rel=0.03):
 def test_threshold_type_one_error_near_alpha():
     """b = 0 truth: the weighted-NLS F-test rejects the pure law in about α of the campaigns (measured 0.059 over
     1000 seeds); bound: ≤ 0.1 over 200, and not far below α (the test is not vacuous)."""
-    from labreduce.modelselect import jet_power_law_comparisons
+    from labreduce.fits.modelselect import jet_power_law_comparisons
 
     rng = np.random.default_rng(2024)
     reps = 200
@@ -254,8 +254,8 @@ def test_common_exponent_type_one_error_and_policy_full():
     """x = y, b = 0 truth: the common exponent is rejected in about α of the campaigns (NLS with 6 points: the
     F-test is approximate, measured 0.076 over 1000 seeds), ≤ 0.1 over 200, and not so rarely that the test would be
     vacuous (binomial(200, 0.076): P(X < 4) < 5e-4); model_selection=full never uses it."""
-    from labreduce.modelselect import SelectionPolicy, jet_power_law_comparisons
-    from labreduce.reductions.jet import select_jet_model
+    from labreduce.fits.modelselect import SelectionPolicy, jet_power_law_comparisons
+    from labreduce.kinds.jet.reduction import select_jet_model
 
     rng = np.random.default_rng(2025)
     reps = 200
@@ -273,7 +273,7 @@ def test_common_exponent_type_one_error_and_policy_full():
 
 
 def test_clear_threshold_rejected_by_the_table_comparison():
-    from labreduce.modelselect import jet_power_law_comparisons
+    from labreduce.fits.modelselect import jet_power_law_comparisons
 
     rng = np.random.default_rng(7)
     kept = 0
@@ -293,8 +293,8 @@ def test_clear_threshold_rejected_by_the_table_comparison():
 
 def test_workbook_settings_sheet_reaches_the_policy(tmp_path):
     """model_selection in a workbook's 'settings' sheet is read like the CLI option (b = 0 campaign)."""
-    from labreduce.experiments import jet
-    from labreduce.parsers.workbook import write_workbook
+    from labreduce.kinds import jet
+    from labreduce.readers.workbook import write_workbook
 
     g = _generator(**NO_B)
     df, _ = g.simulate(5)
@@ -313,7 +313,7 @@ def test_workbook_settings_sheet_reaches_the_policy(tmp_path):
 def test_one_orifice_size_gives_no_fitted_jet_kernel(tmp_path_factory):
     """With one orifice the data cannot identify y: x = y would be an assumption, so no jet kernel is fitted unless
     the exponents are given (then they are exported as a setting, not as a model-selection result)."""
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     g = _generator()
     g.SCHEDULE = [s if s[2] in (None, 5.0) else (s[0], 30.0 if s[2] == 4.0 else 36.0, 5.0, s[3]) for s in g.SCHEDULE]

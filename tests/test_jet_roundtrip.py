@@ -30,7 +30,7 @@ def gen():
 
 @pytest.fixture(scope="module")
 def reduced(gen, tmp_path_factory):
-    from labreduce.experiments import jet
+    from labreduce.kinds import jet
 
     d = tmp_path_factory.mktemp("jet")
     gen.write(d, gen.SEED)

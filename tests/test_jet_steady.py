@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from labreduce.reductions.jet import (air_jet_index_5h, loss_rates, percent_loss_per_hour,
+from labreduce.kinds.jet.reduction import (air_jet_index_5h, loss_rates, percent_loss_per_hour,
                                       relative_difference_percent, steady_state_window, window_rate)
 
 

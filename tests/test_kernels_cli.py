@@ -8,7 +8,7 @@ import pytest
 
 from labreduce import kernels as K
 from labreduce.cli.main import main
-from labreduce.hooks.kernels import write_campaign_kernels
+from labreduce.campaign.hooks.kernels import write_campaign_kernels
 
 from test_kernels_format import FakeKind, FakeResult, jet_fit_entry, single_particle_fit_entry
 
@@ -98,7 +98,7 @@ def test_export_usage_errors(tmp_path, capsys):
 
 
 def test_export_campaign_collects_reduction_kernels(tmp_path, monkeypatch, capsys):
-    from labreduce import experiments
+    from labreduce import kinds
 
     sp, *_ = single_particle_fit_entry()
     jet, *_ = jet_fit_entry()
@@ -142,7 +142,7 @@ def test_run_hook_writes_kernels_json_and_skips_bad_entries(tmp_path, capsys):
 
 
 def test_hook_is_registered():
-    from labreduce.pipeline import campaign_hooks
+    from labreduce.campaign.run import campaign_hooks
 
     assert write_campaign_kernels in campaign_hooks()
 

@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 
 from labreduce import kernels as K
-from labreduce.kernels.export import kernels_from_results
+from labreduce.campaign.kernels import kernels_from_results
 
 RAW = Path(__file__).resolve().parents[1] / "raw_data"
 
 
 def _reduce(name):
-    from labreduce import experiments
+    from labreduce import kinds
 
     try:
-        kind = experiments.get(name)
+        kind = kinds.get(name)
     except KeyError:
         pytest.skip(f"experiment kind {name} not registered yet")
     folder = RAW / kind.dirname
@@ -131,7 +131,7 @@ def test_labreduce_run_writes_reports_kernels_json(tmp_path):
     import shutil
 
     from labreduce.cli.main import main
-    from labreduce.io import sha256
+    from labreduce.core.io import sha256
 
     if not (RAW / "impact").is_dir():
         pytest.skip("no impact example campaign")
@@ -151,11 +151,11 @@ def test_labreduce_run_writes_reports_kernels_json(tmp_path):
 
 def test_campaign_materials_travel_with_the_kernels():
     """Density, hardness and modulus measured in characterisation/ reach the kernel file's provenance."""
-    from labreduce import experiments
-    from labreduce.kernels.export import kernels_from_results
+    from labreduce import kinds
+    from labreduce.campaign.kernels import kernels_from_results
 
     raw = Path(__file__).resolve().parents[1] / "raw_data"
-    results = [(experiments.get(k), experiments.get(k).reduce(raw / experiments.get(k).dirname))
+    results = [(kinds.get(k), kinds.get(k).reduce(raw / kinds.get(k).dirname))
                for k in ("porosimetry", "indentation", "impact")]
     ks = kernels_from_results(results, campaign=raw)
     mats = ks.provenance["materials"]

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from labreduce import kernels as K
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.fits.linear import fit_line
-from labreduce.kernels.export import kernels_from_results
-from labreduce.results import ReductionResult
+from labreduce.campaign.kernels import kernels_from_results
+from labreduce.core.result import ReductionResult
 
 
 

@@ -7,7 +7,7 @@ import json
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from labreduce import kernels as K
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 BASE = K.thesis_kernels().to_dict()
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from labreduce import kernels as K
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.kernels.evaluate import beta_density, debris_beta_weight
-from labreduce.units import Q_
+from labreduce.core.units import Q_
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ import tracemalloc
 import pytest
 
 from conftest import ROOT
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 _spec = importlib.util.spec_from_file_location("large_inputs", ROOT / "benchmarks" / "large_inputs.py")
 L = importlib.util.module_from_spec(_spec)
@@ -41,8 +41,8 @@ def weighing_log(tmp_path_factory):
 
 
 def test_ten_year_weighing_log_is_read_in_bounded_memory(weighing_log):
-    from labreduce.experiments.jet import SCHEMA, validate_weighings
-    from labreduce.parsers.workbook import read_workbook
+    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.readers.workbook import read_workbook
 
     size_mb = sum(p.stat().st_size for p in weighing_log.iterdir()) / 1e6
     w, peak = _peak_mb(lambda: validate_weighings(read_workbook(weighing_log, SCHEMA)["weighings"]))
@@ -54,16 +54,16 @@ def test_ten_year_weighing_log_is_read_in_bounded_memory(weighing_log):
 def test_ten_year_weighing_log_reduces_or_is_refused(weighing_log):
     """Many jet segments over ten years: reduced, or refused as bad input (it once raised ValueError from an empty
     power-law fit inside the steady-state sensitivity table)."""
-    from labreduce import experiments
+    from labreduce import kinds
 
     try:
-        experiments.get("jet").reduce(weighing_log)
+        kinds.get("jet").reduce(weighing_log)
     except InputError:
         pass
 
 
 def test_mastersizer_records_memory_is_linear(tmp_path):
-    from labreduce.parsers.psd import read_psd
+    from labreduce.readers.psd import read_psd
 
     peaks = {}
     for n in (500, 1000):
@@ -76,7 +76,7 @@ def test_mastersizer_records_memory_is_linear(tmp_path):
 
 
 def test_huge_binary_file_is_refused_in_bounded_memory(tmp_path, capsys):
-    from labreduce.parsers.psd import read_psd
+    from labreduce.readers.psd import read_psd
 
     p = L.write_random_bytes(tmp_path / "huge.csv", mb=50)
     with pytest.raises(InputError) as e:

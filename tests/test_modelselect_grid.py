@@ -1,12 +1,12 @@
-"""labreduce.pbm_grid: error bookkeeping of the work-precision sweep and the grid chosen from an accuracy."""
+"""labreduce.pbm.grid: error bookkeeping of the work-precision sweep and the grid chosen from an accuracy."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-from labreduce import pbm_grid
-from labreduce.errors import InputError
+from labreduce.pbm import grid as pbm_grid
+from labreduce.core.errors import InputError
 
 
 def _run(scheme, dt, n, wall, d32, mass, makeups=()):

@@ -1,4 +1,4 @@
-"""labreduce.modelselect: nested-model comparison (F-test, AICc) on data generated from known models."""
+"""labreduce.fits.modelselect: nested-model comparison (F-test, AICc) on data generated from known models."""
 from __future__ import annotations
 
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from labreduce.errors import InputError
-from labreduce.modelselect import (aicc_least_squares, compare_common_exponent, compare_intercept,
+from labreduce.core.errors import InputError
+from labreduce.fits.modelselect import (aicc_least_squares, compare_common_exponent, compare_intercept,
                                    compare_mixture_components, compare_nested, compare_threshold)
 
 U = np.array([30.0, 42.5, 48.75, 55.0, 55.0, 55.0, 65.0, 75.0])
@@ -140,7 +140,7 @@ def test_mixture_components_recovered(truth):
 def test_jet_table_comparisons():
     import pandas as pd
 
-    from labreduce.modelselect import jet_power_law_comparisons
+    from labreduce.fits.modelselect import jet_power_law_comparisons
 
     rng = np.random.default_rng(18)
     R = _rates(rng, 2.0, 1.7, rel=0.03)
@@ -157,7 +157,7 @@ def test_jet_reduction_reports_its_nested_model_comparisons():
     """The jet kind fits the simpler nested alternatives and says which one it keeps and why (issue 8)."""
     from pathlib import Path
 
-    from labreduce.experiments.jet import reduce
+    from labreduce.kinds.jet.kind import reduce
 
     doc = reduce(Path(__file__).resolve().parents[1] / "raw_data" / "jet").to_json()
     ms = doc["power_law"]["model_selection"]
@@ -174,7 +174,7 @@ def test_jet_reduction_reports_its_nested_model_comparisons():
 def test_aicc_undefined_falls_back_to_the_f_test():
     """With n ≤ K + 1 the AICc correction is infinite: AICc cannot judge, so the F-test decides and says so (a
     strongly rejected simpler model is not kept just because the fuller one has no finite AICc)."""
-    from labreduce.modelselect import compare_nested
+    from labreduce.fits.modelselect import compare_nested
 
     c = compare_nested(rss_simple=5.0, k_simple=3, rss_full=0.05, k_full=4, n=6, criterion="aicc")
     assert not math.isfinite(c.aicc_full)

@@ -5,7 +5,7 @@ import re
 
 from conftest import run_cli
 
-from labreduce.pbm_grid import choose_grid
+from labreduce.pbm.grid import choose_grid
 
 
 def _run(capsys, *args):

@@ -9,10 +9,10 @@ import pytest
 
 from labreduce import pbm
 from labreduce.cli.main import main
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.pbm import cases
 from labreduce.pbm.kernels import AttritionKernels, from_kernel_set
-from labreduce.pbm.validate import d_saut_um, max_abs_dq3, relative_error_percent
+from labreduce.kinds.jet.validation import d_saut_um, max_abs_dq3, relative_error_percent
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "labreduce" / "pbm" / "data"
@@ -176,7 +176,7 @@ def test_validate_command_on_example_campaign(tmp_path, capsys):
 
 
 def test_campaign_hook_writes_validation(tmp_path):
-    from labreduce.pbm.validate import campaign_hook
+    from labreduce.kinds.jet.validation import campaign_hook
 
     if not (ROOT / "raw_data" / "jet" / "bed_psd" / "final.csv").exists():
         pytest.skip("example jet campaign not present")

@@ -1,15 +1,15 @@
 """The PBM takes one kernel per type from a campaign file: the lab fit for the material, not whichever came last."""
 import pytest
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 def _campaign_set():
-    from labreduce import experiments
-    from labreduce.kernels.export import kernels_from_results
+    from labreduce import kinds
+    from labreduce.campaign.kernels import kernels_from_results
     from conftest import RAW
 
-    results = [(experiments.get(k), experiments.get(k).reduce(RAW / experiments.get(k).dirname))
+    results = [(kinds.get(k), kinds.get(k).reduce(RAW / kinds.get(k).dirname))
                for k in ("impact", "cyclone", "dem")]
     return kernels_from_results(results, campaign=RAW)
 
@@ -38,7 +38,7 @@ def test_several_materials_must_be_named():
 def test_jet_report_carries_the_pbm_validation_section():
     """The example jet campaign has bed PSDs: its report validates its own kernels with the PBM (Eq 6-77)."""
     from conftest import RAW
-    from labreduce.experiments.jet import reduce
+    from labreduce.kinds.jet.kind import reduce
 
     r = reduce(RAW / "jet")
     assert RAW / "jet" / "bed_psd" / "final.csv" in r.files  # hashed on the title page

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from labreduce import pbm
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.pbm import hydro
 from labreduce.pbm.kernels import AttritionKernels
 from labreduce.pbm.model import build, run

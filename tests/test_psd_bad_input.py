@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.errors import InputError
-from labreduce.parsers.psd import read_psd
+from labreduce.core.errors import InputError
+from labreduce.readers.psd import read_psd
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 PSD_DIR = DATA / "psd_exports"

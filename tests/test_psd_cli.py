@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.io import write_csv
-from labreduce.parsers.psd import read_psd
+from labreduce.core.io import write_csv
+from labreduce.readers.psd import read_psd
 from labreduce.psd.debris import THESIS_BETAS, debris_psd
 from labreduce.psd.distribution import PSD
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labreduce.parsers.psd import read_psd, sniff
+from labreduce.readers.psd import read_psd, sniff
 from labreduce.psd import stats as S
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -56,7 +56,7 @@ def test_size_classes_export(tmp_path):
     assert S.percentile(p, 50, "log") == pytest.approx(np.sqrt(1000), rel=1e-4)  # uniform in log: median at √1000
     bad = tmp_path / "ms3000_bad.txt"
     bad.write_bytes(text.rsplit("\t", 1)[0].encode("utf-16") + "\t1.5".encode("utf-16-le"))
-    from labreduce.errors import InputError
+    from labreduce.core.errors import InputError
 
     with pytest.raises(InputError, match="last size row"):
         read_psd(bad)

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labreduce.parsers.psd import READERS, read_psd, sniff
+from labreduce.readers.psd import READERS, read_psd, sniff
 from labreduce.psd import stats as S
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -153,7 +153,7 @@ def test_ls230_run_file_and_its_text_report():
     Q = cumulative_at(p, [1.0, 10.0, 100.0], "linear") * 100
     assert Q == pytest.approx([1.87, 14.4, 70.8], rel=5e-3)
     # Specific Surf. Area 6550 cm²/ml = 6 / D[3,2]
-    from labreduce.units import convert
+    from labreduce.core.units import convert
 
     assert convert(S.specific_surface_area(p), "m^2/m^3", "cm^2/ml") == pytest.approx(b["ssa_cm2_ml"], rel=1e-3)
 
@@ -215,7 +215,7 @@ def test_cu_cc_definition(tmp_path):
 
 
 def test_excel_serial_and_text_dates():
-    from labreduce.parsers.psd.malvern import parse_date
+    from labreduce.readers.psd.malvern import parse_date
 
     assert parse_date(40914.55097) == "2012-01-06T13:13:23"  # SOURCES.md §2: 40914.55097 = 2012-01-06 13:13
     assert parse_date("22 August 2011 09:49:26") == "2011-08-22T09:49:26"

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from labreduce.parsers.psd import read_psd
+from labreduce.readers.psd import read_psd
 from labreduce.psd import stats as S
 from labreduce.psd.distribution import PSD, cumulative_at, rebin, truncate
 

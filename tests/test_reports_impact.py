@@ -10,15 +10,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from labreduce import experiments  # noqa: E402
-from labreduce.io import dumps_json  # noqa: E402
+from labreduce import kinds  # noqa: E402
+from labreduce.core.io import dumps_json  # noqa: E402
 from labreduce.reports import render_kind_report  # noqa: E402
 from labreduce.reports.checks import blank_pages, figure_problems, missing_numbers, pdf_text  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 IMPACT = REPO / "raw_data" / "impact"
 
-pytestmark = pytest.mark.skipif(not IMPACT.is_dir() or "impact" not in experiments.discover(),
+pytestmark = pytest.mark.skipif(not IMPACT.is_dir() or "impact" not in kinds.discover(),
                                 reason="no bundled impact campaign")
 
 
@@ -28,7 +28,7 @@ def flat(text: str) -> str:
 
 @pytest.fixture(scope="module")
 def impact(tmp_path_factory):
-    kind = experiments.get("impact")
+    kind = kinds.get("impact")
     result = kind.reduce(IMPACT)
     out = tmp_path_factory.mktemp("impact")
     pdf = render_kind_report(kind, result, out / "impact_report.pdf", campaign=IMPACT.parent)
@@ -62,7 +62,7 @@ def test_impact_report_lists_every_flag(impact):
 
 
 def test_impact_title_page_hashes_every_raw_file(impact):
-    from labreduce.io import sha256
+    from labreduce.core.io import sha256
 
     _, result, _, text = impact
     first = text.split("page 1")[0]
@@ -121,7 +121,7 @@ def test_cli_report_refuses_output_inside_the_campaign(tmp_path, capsys):
 
 
 def test_run_writes_the_campaign_summary_with_the_exported_kernels(tmp_path):
-    from labreduce.pipeline import run_campaign
+    from labreduce.campaign.run import run_campaign
     from labreduce.reports import fmt_number
 
     camp = tmp_path / "campaign"

@@ -1,6 +1,6 @@
 """The report renderer checked as a reader sees the PDF: text extracted with pypdf, pages rendered with pypdfium2.
 
-Built on the self-contained demo reduction (labreduce.reports.demo), so these tests do not depend on the
+Built on the self-contained demo reduction (labreduce.campaign.demo), so these tests do not depend on the
 experiment reductions written elsewhere.
 """
 import json
@@ -16,13 +16,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from labreduce.errors import Flag  # noqa: E402
-from labreduce.io import dumps_json, sha256  # noqa: E402
+from labreduce.core.errors import Flag  # noqa: E402
+from labreduce.core.io import dumps_json, sha256  # noqa: E402
 from labreduce.reports import Paragraph, Section, fmt_value, render_kind_report  # noqa: E402
-from labreduce.reports.campaign import render_campaign_report, statistics_frame  # noqa: E402
+from labreduce.campaign.report import render_campaign_report, statistics_frame  # noqa: E402
 from labreduce.reports.checks import (blank_pages, figure_problems, json_numbers, missing_numbers,  # noqa: E402
                                       pdf_text)
-from labreduce.reports.demo import DEMO_KIND, DemoResult, demo_result  # noqa: E402
+from labreduce.campaign.demo import DEMO_KIND, DemoResult, demo_result  # noqa: E402
 from labreduce.reports.templates import DEFAULTS, SUMMARY_DEFAULTS, load_template  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -192,7 +192,7 @@ RENDER_SCRIPT = """
 import sys
 from pathlib import Path
 from labreduce.reports import render_kind_report
-from labreduce.reports.demo import DEMO_KIND, demo_result
+from labreduce.campaign.demo import DEMO_KIND, demo_result
 res = demo_result([Path(p) for p in sys.argv[2:]], dates=("2019-03-01", "2019-04-12"))
 render_kind_report(DEMO_KIND, res, Path(sys.argv[1]))
 """
@@ -255,7 +255,7 @@ def test_campaign_summary_tables_kernels_and_flags(tmp_path, campaign):
 
 
 def test_kernels_json_written_by_the_kernel_hook_is_preferred(tmp_path, campaign):
-    from labreduce.reports.campaign import load_kernels
+    from labreduce.campaign.report import load_kernels
 
     camp, files = campaign
     r = demo_result(files)
@@ -280,7 +280,7 @@ def test_sections_unknown_block_is_an_error(tmp_path):
 def test_statistics_table_is_long_form_across_wide_and_long_summary_rows():
     """Rows in the quantity/value form give one line; wide rows give one line per field with the unit read from
     the header suffix; ids of the row go to `condition`."""
-    from labreduce.experiments import ExperimentKind
+    from labreduce.kinds import ExperimentKind
 
     class Wide(DemoResult):
         def summary_rows(self):
@@ -315,7 +315,7 @@ def test_render_result_report_for_results_that_are_not_experiment_kinds(tmp_path
 
 
 def test_demo_previews_a_template_change(tmp_path, capsys):
-    from labreduce.reports.demo import main
+    from labreduce.campaign.demo import main
 
     tpl = tmp_path / "tpl" / "report"
     tpl.mkdir(parents=True)

@@ -20,9 +20,9 @@ import openpyxl
 import pytest
 
 from conftest import RAW, ROOT, run_cli
-from labreduce.errors import InputError
-from labreduce.experiments.impact import SCHEMA as IMPACT_SCHEMA
-from labreduce.parsers.workbook import read_workbook
+from labreduce.core.errors import InputError
+from labreduce.kinds.impact.kind import SCHEMA as IMPACT_SCHEMA
+from labreduce.readers.workbook import read_workbook
 
 SRC = RAW / "impact" / "impact_F-CLC_washed.xlsx"
 

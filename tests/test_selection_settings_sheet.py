@@ -21,7 +21,7 @@ def _sheets(book):
     ("cyclone", None, "model_selection", "smallest"),
 ])
 def test_bad_selection_setting_in_the_settings_sheet(tmp_path, capsys, kind, book, setting, value):
-    from labreduce.parsers.workbook import write_workbook
+    from labreduce.readers.workbook import write_workbook
 
     src = RAW / book if book else sorted((RAW / kind).glob("*.xlsx"))[0]
     sheets = _sheets(src)

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.fits.powerlaw import fit_power_law_loglinear, fit_power_law_nls
-from labreduce.parsers.workbook import read_workbook, write_workbook
+from labreduce.readers.workbook import read_workbook, write_workbook
 
 ROOT = Path(__file__).resolve().parents[1]
 FITS = [fit_power_law_loglinear, fit_power_law_nls]
@@ -71,7 +71,7 @@ def test_zero_explanatory_value_under_log():
 # ------------------------------------------------------------------------------------------ impact
 
 def test_impact_line_one_energy_only():
-    from labreduce.reductions.impact import breakability_line
+    from labreduce.kinds.impact.reduction import breakability_line
 
     X = np.full(5, 120.0)
     R = np.array([0.01, 0.011, 0.012, 0.009, 0.010])
@@ -83,7 +83,7 @@ def test_impact_line_one_energy_only():
 
 
 def test_impact_campaign_with_one_velocity_flags_instead_of_fitting(tmp_path):
-    from labreduce.experiments import impact as ie
+    from labreduce.kinds import impact as ie
 
     book = read_workbook(ROOT / "raw_data" / "impact" / "impact_F-CLC_washed.xlsx", ie.SCHEMA)
     sheets = {k: v.drop(columns=["_row"]) for k, v in book.sheets.items()}
@@ -112,7 +112,7 @@ def _kernels_or_empty(res):
 # ------------------------------------------------------------------------------------------ cyclone
 
 def test_cyclone_all_debris_below_resolution(tmp_path):
-    from labreduce.experiments import cyclone as ce
+    from labreduce.kinds import cyclone as ce
 
     book = read_workbook(ROOT / "raw_data" / "cyclone" / "velocity_loading_355-400.xlsx", ce.SCHEMA)
     sheets = {k: v.drop(columns=["_row"]) for k, v in book.sheets.items()}
@@ -128,7 +128,7 @@ def test_cyclone_all_debris_below_resolution(tmp_path):
 
 
 def test_cyclone_unification_one_velocity_only():
-    from labreduce.reductions.cyclone import joint_power_law, unification_fit
+    from labreduce.kinds.cyclone.reduction import joint_power_law, unification_fit
 
     u = np.full(4, 20.0)
     mu = np.full(4, 0.3)
@@ -141,7 +141,7 @@ def test_cyclone_unification_one_velocity_only():
 
 
 def test_cyclone_collinear_velocity_and_loading():
-    from labreduce.reductions.cyclone import joint_power_law
+    from labreduce.kinds.cyclone.reduction import joint_power_law
 
     u = np.array([16.0, 20, 24, 16, 20, 24])
     mu = 0.3 * (u / 20) ** 2  # loading always changed with the velocity
@@ -157,7 +157,7 @@ def test_jet_power_law_fits_flag_one_orifice_collinear():
     """The jet kind's log-linear/NLS fits on collinear u_jet and d_or: flag, no numbers."""
     import pandas as pd
 
-    from labreduce.reductions.jet import jet_power_law_fits
+    from labreduce.kinds.jet.reduction import jet_power_law_fits
 
     rng = np.random.default_rng(6)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -175,7 +175,7 @@ def test_jet_power_law_fits_flag_one_orifice_collinear():
 def test_jet_power_law_zero_rates_excluded_with_flag():
     import pandas as pd
 
-    from labreduce.reductions.jet import jet_power_law_fits
+    from labreduce.kinds.jet.reduction import jet_power_law_fits
 
     rng = np.random.default_rng(7)
     u = np.array([30.0, 40, 50, 55, 60, 70, 55, 55])
@@ -190,7 +190,7 @@ def test_jet_power_law_zero_rates_excluded_with_flag():
 
 
 def test_jet_offset_power_law_one_orifice_is_refused():
-    from labreduce.reductions.jet import fit_offset_power_law
+    from labreduce.kinds.jet.reduction import fit_offset_power_law
 
     rng = np.random.default_rng(8)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -200,7 +200,7 @@ def test_jet_offset_power_law_one_orifice_is_refused():
 
 
 def test_jet_offset_power_law_collinear_is_refused():
-    from labreduce.reductions.jet import fit_offset_power_law
+    from labreduce.kinds.jet.reduction import fit_offset_power_law
 
     rng = np.random.default_rng(9)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -212,7 +212,7 @@ def test_jet_offset_power_law_collinear_is_refused():
 # ------------------------------------------------------------------------------------------ steady state
 
 def test_steady_state_zero_or_sign_changing_rates_never_steady():
-    from labreduce.reductions.jet import steady_state_window
+    from labreduce.kinds.jet.reduction import steady_state_window
 
     for r in ([0.0, 0.0, 0.0, 0.0], [-1e-9, 1e-9, -1e-9, 1e-9, -1e-9], [1e-9, np.nan, np.nan, np.nan]):
         w = steady_state_window(r, 15.0, 2)
@@ -221,7 +221,7 @@ def test_steady_state_zero_or_sign_changing_rates_never_steady():
 
 
 def test_steady_state_negative_rates_not_steady():
-    from labreduce.reductions.jet import steady_state_window
+    from labreduce.kinds.jet.reduction import steady_state_window
 
     w = steady_state_window([-1.0e-9, -1.5e-9, -0.8e-9, -1.2e-9, -0.9e-9], 15.0, 2)
     assert not w.steady

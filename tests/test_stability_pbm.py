@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from labreduce import pbm
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 DAYS = 0.01  # 864 s of bed time: enough for the delay units to fill, short enough for a test
 

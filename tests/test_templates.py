@@ -4,10 +4,10 @@ from pathlib import Path
 import openpyxl
 import pytest
 
-from labreduce import experiments
+from labreduce import kinds
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
-KINDS = [k for k in experiments.discover().values() if k.schema is not None]
+KINDS = [k for k in kinds.discover().values() if k.schema is not None]
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=[k.name for k in KINDS])
@@ -38,7 +38,7 @@ def test_written_workbooks_are_byte_reproducible(tmp_path):
 
     import pandas as pd
 
-    from labreduce.parsers.workbook import write_template, write_workbook
+    from labreduce.readers.workbook import write_template, write_workbook
 
     df = pd.DataFrame({"a": [1.0, 2.5], "b": ["x", "y"]})
     a = write_workbook(tmp_path / "a.xlsx", {"s": df}).read_bytes()

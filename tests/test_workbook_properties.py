@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from labreduce.errors import InputError
-from labreduce.experiments.impact import SCHEMA, reduce
-from labreduce.parsers.workbook import read_workbook
+from labreduce.core.errors import InputError
+from labreduce.kinds.impact.kind import SCHEMA, reduce
+from labreduce.readers.workbook import read_workbook
 from test_impact_bad_input import BASE_RUNS, make_book
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

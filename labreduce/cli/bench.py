@@ -7,7 +7,7 @@
                                           (run the repository scripts benchmarks/fit_estimators_jet_cyclone.py,
                                            steady_state_detection.py, model_selection.py, cyclone_unification.py)
 
-``bench pbm`` runs the work-precision sweep of :mod:`labreduce.pbm_grid` (error in bed d32, d43, mass lost and
+``bench pbm`` runs the work-precision sweep of :mod:`labreduce.pbm.grid` (error in bed d32, d43, mass lost and
 make-up times against the sweep's finest run, against wall time) and writes its JSON, CSV and charts to ``--out``
 (default ``bench_out``), with ``--report`` also a PDF. ``bench grid`` reads the packaged table and names the
 cheapest (classes, Δt, scheme) that meets a requested relative error. The four Monte Carlo scripts print their
@@ -83,7 +83,7 @@ def table_doc(df, columns: dict) -> dict:
 
 def print_doc(doc: dict) -> None:
     """The one JSON document on stdout (NaN/inf as null, numpy scalars as numbers)."""
-    from labreduce.io import dumps_json
+    from labreduce.core.io import dumps_json
 
     sys.stdout.write(dumps_json(doc) + "\n")
     sys.stdout.flush()
@@ -93,9 +93,9 @@ def cmd_pbm(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from labreduce import pbm_grid
+    from labreduce.pbm import grid as pbm_grid
     from labreduce.cli.main import emit, progress
-    from labreduce.io import save_figure
+    from labreduce.core.io import save_figure
 
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     results = []
@@ -129,7 +129,7 @@ def cmd_pbm(args) -> int:
 
 
 def cmd_grid(args) -> int:
-    from labreduce import pbm_grid
+    from labreduce.pbm import grid as pbm_grid
     from labreduce.cli.main import emit
 
     n, dt, scheme = pbm_grid.choose_grid(args.tolerance, metrics=args.metrics, case=args.case)

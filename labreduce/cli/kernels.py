@@ -20,16 +20,16 @@ EXIT_OK, EXIT_INPUT = 0, 2
 def _settings_for(args):
     """Reduction settings from ``--set KEY=VALUE``, each kind getting the ones it knows (the kinds' own options
     belong to ``labreduce reduce``)."""
-    from labreduce import experiments
+    from labreduce import kinds
     from labreduce.cli.main import parse_set_options
 
-    return experiments.route_settings(parse_set_options(getattr(args, "set", None)))
+    return kinds.route_settings(parse_set_options(getattr(args, "set", None)))
 
 
 def cmd_export(args) -> int:
     from labreduce.cli.main import CommandError, emit, progress
     from labreduce.kernels import dump, thesis_kernels
-    from labreduce.kernels.export import export_campaign
+    from labreduce.campaign.kernels import export_campaign
 
     if args.thesis and args.campaign:
         raise CommandError("give either CAMPAIGN_DIR or --thesis, not both")
@@ -124,8 +124,8 @@ def cmd_check(args) -> int:
 
 
 def _parse_input(text: str):
-    from labreduce.errors import InputError
-    from labreduce.units import Q_
+    from labreduce.core.errors import InputError
+    from labreduce.core.units import Q_
 
     if "=" not in text:
         raise InputError("an input is NAME=VALUE (e.g. u_jet=55 or d_or='5 mm')", field=text)

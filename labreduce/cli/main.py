@@ -17,7 +17,7 @@ import traceback
 from pathlib import Path
 
 from labreduce import __version__
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -27,7 +27,7 @@ class CommandError(Exception):
 
 
 def _print_json(doc) -> None:
-    from labreduce.io import dumps_json
+    from labreduce.core.io import dumps_json
 
     sys.stdout.write(dumps_json(doc) + "\n")
 
@@ -78,9 +78,9 @@ def _settings_from(kind, args) -> dict:
 
 def _campaign_settings(args):
     """Settings of a whole-campaign command: ``--set`` routed to the kinds that know each one."""
-    from labreduce import experiments
+    from labreduce import kinds
 
-    route = experiments.route_settings(parse_set_options(getattr(args, "set", None)))
+    route = kinds.route_settings(parse_set_options(getattr(args, "set", None)))
 
     def settings_for(kind) -> dict:
         s = route(kind)
@@ -91,10 +91,10 @@ def _campaign_settings(args):
 
 
 def cmd_reduce(args) -> int:
-    from labreduce import experiments
-    from labreduce.pipeline import write_kind_outputs
+    from labreduce import kinds
+    from labreduce.campaign.run import write_kind_outputs
 
-    kind = experiments.get(args.kind)
+    kind = kinds.get(args.kind)
     result = kind.reduce(Path(args.path), **_settings_from(kind, args))
     if args.out:
         write_kind_outputs(kind, result, Path(args.out), report=not args.no_report)
@@ -108,7 +108,7 @@ def cmd_reduce(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from labreduce.pipeline import run_campaign
+    from labreduce.campaign.run import run_campaign
 
     summary = run_campaign(Path(args.campaign), Path(args.out), settings_for=_campaign_settings(args),
                            report=not args.no_report, progress=progress)
@@ -126,10 +126,10 @@ def cmd_run(args) -> int:
 
 
 def cmd_template(args) -> int:
-    from labreduce import experiments
-    from labreduce.parsers.workbook import write_template
+    from labreduce import kinds
+    from labreduce.readers.workbook import write_template
 
-    kind = experiments.get(args.kind)
+    kind = kinds.get(args.kind)
     if kind.schema is None:
         raise CommandError(f"experiment kind '{kind.name}' has no data-entry workbook")
     out = Path(args.output or f"{kind.name}_template.xlsx")
@@ -139,7 +139,7 @@ def cmd_template(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from labreduce import experiments
+    from labreduce import kinds
 
     p = argparse.ArgumentParser(
         prog="labreduce",
@@ -150,11 +150,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"labreduce {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    kinds = experiments.discover()
+    registered = kinds.discover()
 
     r = sub.add_parser("run", help="reduce every recognised experiment folder of a campaign and write reports",
                        description="Reduce every experiment folder found in CAMPAIGN_DIR (" + ", ".join(
-                           k.dirname + "/" for k in kinds.values()) + ") and write tables (CSV), figures, a JSON "
+                           k.dirname + "/" for k in registered.values()) + ") and write tables (CSV), figures, a JSON "
                        "summary and a PDF report per experiment type into --out.")
     r.add_argument("campaign", nargs="?", default="raw_data", metavar="CAMPAIGN_DIR",
                    help="campaign folder (default: raw_data)")
@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     red = sub.add_parser("reduce", help="reduce one experiment type", description="Reduce one experiment type.")
     rsub = red.add_subparsers(dest="kind", metavar="KIND")
     rsub.required = True
-    for k in kinds.values():
+    for k in registered.values():
         kp = rsub.add_parser(k.name, help=k.title, description=k.help or k.title)
         kp.add_argument("path", metavar="PATH", help=k.extra.get(
             "path_help", "a workbook, a folder of sheet CSVs, or a folder of workbooks"))
@@ -184,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Write the blank data-entry workbook of an experiment type.")
     tsub = t.add_subparsers(dest="kind", metavar="KIND")
     tsub.required = True
-    for k in kinds.values():
+    for k in registered.values():
         if k.schema is None:
             continue
         tp = tsub.add_parser(k.name, help=f"workbook for {k.title}", description=f"Workbook for {k.title}.")

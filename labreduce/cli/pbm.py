@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from labreduce.cli.main import CommandError, emit, progress
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 def _kernels(args, material: str | None = None):
@@ -74,7 +74,7 @@ DEFAULT_ACCURACY = 0.005  # the work-precision choice (issue 8): fastest setting
 
 
 def _numerics_from_accuracy(args, cfg) -> None:
-    """Fill --classes, --dt and --scheme from the requested accuracy (work-precision table, labreduce.pbm_grid).
+    """Fill --classes, --dt and --scheme from the requested accuracy (work-precision table, labreduce.pbm.grid).
 
     Used with ``--accuracy TOL``, and by default for flowsheet files that set none of the numerics; the named
     cases keep the thesis numerics of Table 6-4 unless ``--accuracy`` is given. Values given explicitly win.
@@ -87,7 +87,7 @@ def _numerics_from_accuracy(args, cfg) -> None:
         acc = DEFAULT_ACCURACY
     if acc is None:
         return
-    from labreduce.pbm_grid import choose_grid
+    from labreduce.pbm.grid import choose_grid
 
     n, dt, scheme = choose_grid(acc, metrics="all")
     if args.scheme is None or args.scheme == scheme:
@@ -120,7 +120,7 @@ def _run(args, cfg) -> int:
                              got=args.psd_days) from None
     res = run(model, scheme=args.scheme, dt=args.dt, t_days=args.days, progress=progress, psd_times_days=psd_days)
     msgs = _check_validity(ks, res.segments, False, cfg)
-    from labreduce.errors import Flag
+    from labreduce.core.errors import Flag
 
     for m in dict.fromkeys(msgs):
         res.flags.append(Flag("kernel_validity", "kernels", m, "warning"))
@@ -136,9 +136,9 @@ def _run(args, cfg) -> int:
 
 
 def cmd_validate(args) -> int:
-    from labreduce.pbm.validate import validate
+    from labreduce.kinds.jet.validation import validate
 
-    from labreduce.pbm.validate import _history_material
+    from labreduce.kinds.jet.validation import _history_material
 
     k, ks, src = _kernels(args, material=_history_material(args.history))
     if k is None:
@@ -150,7 +150,7 @@ def cmd_validate(args) -> int:
     if args.strict and ks is not None:
         _check_validity(ks, v.run.segments, True, v.run.model.cfg)
     if args.out:
-        from labreduce.io import save_figure, write_csv, write_json
+        from labreduce.core.io import save_figure, write_csv, write_json
         import pandas as pd
 
         out = Path(args.out)

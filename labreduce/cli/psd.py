@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 def _read(path):
-    from labreduce.parsers.psd import read_psd
+    from labreduce.readers.psd import read_psd
 
     return read_psd(Path(path))
 
@@ -79,7 +79,7 @@ def cmd_stats(args) -> int:
         samples.extend(sample_stats(f, args.interpolation, args.centre, flags))
     doc = {"samples": samples, "flags": flags}
     if args.replicates:
-        from labreduce.parsers.psd import read_psd
+        from labreduce.readers.psd import read_psd
         from labreduce.psd.replicates import replicate_table
 
         ps = []
@@ -194,7 +194,7 @@ def psd_figure(paths):
 
 def cmd_plot(args) -> int:
     from labreduce.cli.main import emit
-    from labreduce.io import save_figure
+    from labreduce.core.io import save_figure
 
     fig = psd_figure(args.files)
     out = save_figure(fig, Path(args.output))

@@ -12,10 +12,10 @@ from pathlib import Path
 
 
 def cmd_report(args) -> int:
-    from labreduce import __version__, experiments
+    from labreduce import __version__, kinds
     from labreduce.cli.main import CommandError, _campaign_settings, emit, progress
-    from labreduce.errors import InputError
-    from labreduce.reports.campaign import render_campaign_reports
+    from labreduce.core.errors import InputError
+    from labreduce.campaign.report import render_campaign_reports
 
     campaign = Path(args.campaign)
     if not campaign.is_dir():
@@ -27,7 +27,7 @@ def cmd_report(args) -> int:
                          file=out)
     if args.templates and not Path(args.templates).is_dir():
         raise CommandError(f"templates folder not found: {args.templates}")
-    found = experiments.find_in_campaign(campaign)
+    found = kinds.find_in_campaign(campaign)
     settings_for = _campaign_settings(args)
     results = [(kind, kind.reduce(folder, **settings_for(kind)))
                for kind, folder in progress(found, desc="reducing", unit="kind")]

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 @dataclass
@@ -92,7 +92,7 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
         for when the weights model the variance only approximately.
     through_origin : bool
         Fit y = slope·x (the intercept fixed at 0, its error and interval 0): the simpler nested model of
-        :func:`labreduce.modelselect.compare_intercept`. R² stays the centred one, comparable with the full line.
+        :func:`labreduce.fits.modelselect.compare_intercept`. R² stays the centred one, comparable with the full line.
 
     Raises
     ------

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import betainc, ndtr
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.fits.psd_models import ls_information
 from labreduce.psd.distribution import PSD, truncate
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 @dataclass

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import ndtr
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.psd.distribution import PSD
 
 MODELS = ("ggs", "rr", "lognormal")

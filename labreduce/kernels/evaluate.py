@@ -3,7 +3,7 @@
 Each ``*_rate`` / ``*_extent`` / ``*_density`` function takes the kernel's ``params_si`` mapping and the inputs in
 SI units. :func:`evaluate` dispatches on ``kernel.type``, fills inputs the kernel carries (``rho_p``, ``u_mf``),
 converts pint quantities, and checks the inputs against the kernel's validity ranges: outside them it warns
-(:class:`KernelValidityWarning`) or, with ``strict=True``, raises :class:`~labreduce.errors.InputError`.
+(:class:`KernelValidityWarning`) or, with ``strict=True``, raises :class:`~labreduce.core.errors.InputError`.
 
 References: thesis Eqs 3-14, 4-3, 4-4 (exponent +1/3), 4-45/4-46, 5-25, 6-43, 6-54, 6-60 to 6-62; Ghadiri & Zhang
 (2002) for the chipping group.
@@ -17,7 +17,7 @@ from typing import Mapping
 import numpy as np
 from scipy.special import gammaln
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.kernels.types import canonical_input
 
 
@@ -224,7 +224,7 @@ def debris_psd_density(p: Mapping[str, float], d_p, X_jet=None, factorials: str 
 def _si_input(name: str, value, spec) -> object:
     """Accept a plain SI number/array or a pint quantity of the input's dimension."""
     from labreduce.kernels.format import format_dimension, same_dimension
-    from labreduce.units import ureg
+    from labreduce.core.units import ureg
 
     if isinstance(value, ureg.Quantity):
         dim = {k: float(v) for k, v in dict(value.dimensionality).items() if v}

@@ -21,9 +21,9 @@ from typing import Any, Iterable, Iterator, Mapping
 import numpy as np
 
 from labreduce import __version__
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.kernels.types import SOURCES, TYPES, KernelType
-from labreduce.units import Q_
+from labreduce.core.units import Q_
 
 FORMAT = "labreduce-kernels"
 SCHEMA_VERSION = 1
@@ -750,7 +750,7 @@ def load(path: str | Path) -> KernelSet:
 
 def dump(ks: KernelSet, path: str | Path) -> Path:
     """Validate and write ``ks`` atomically as JSON (the file is never left half written)."""
-    from labreduce.io import write_json
+    from labreduce.core.io import write_json
 
     doc = ks.to_dict()
     errs = errors(check(doc))

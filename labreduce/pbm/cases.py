@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 from importlib import resources
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 #: Table 6-5 rows: (Δt [s], u_jet [m/s], breakability multiplier); all 10 days, loss tolerance 100 %.
 FB_TABLE = {1: (0.1, 55, 1), 2: (0.5, 55, 1), 3: (1.0, 55, 1), 4: (0.5, 75, 1), 5: (0.5, 95, 1),

@@ -1,6 +1,6 @@
 """Flowsheet configuration of the PBM: plain dicts (case tables) or TOML files, validated into typed settings.
 
-Every rejected value raises :class:`~labreduce.errors.InputError` naming the field (``units[1].d_cyc``,
+Every rejected value raises :class:`~labreduce.core.errors.InputError` naming the field (``units[1].d_cyc``,
 ``schedule[2].t_start_days``, ``simulation.dt_s``, ...), which the CLI turns into exit code 2.
 
 Layout (all SI unless the key says otherwise; see ``labreduce/pbm/data/cfb_default.toml`` and
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 BED_DEFAULTS = {"name": "bed", "d_bed": 0.1, "h_tot": 0.986, "n_or": 1, "d_or": 0.005, "u_jet": 55.0,
                 "q_pb": 0.0, "eps_mf": None, "entrainment": "choi", "choi_a": 1.0}

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace, asdict
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 
 @dataclass(frozen=True)

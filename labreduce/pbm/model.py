@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy import optimize, stats
 
-from labreduce.errors import Flag, InputError
+from labreduce.core.errors import Flag, InputError
 from labreduce.physics import fluidisation as fl
 from labreduce.pbm import core, hydro
 from labreduce.pbm.config import FlowsheetConfig, Segment

@@ -288,7 +288,7 @@ class PBMResult:
     def write(self, out: str | Path, figures: bool = True, report: bool = False) -> list[Path]:
         """Write ``time_series.csv``, ``bed_psd.csv``, ``summary.json``, figures and (``report``) ``pbm_report.pdf``
         into ``out``."""
-        from labreduce.io import save_figure, write_csv, write_json
+        from labreduce.core.io import save_figure, write_csv, write_json
 
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

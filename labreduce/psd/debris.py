@@ -18,7 +18,7 @@ from typing import Mapping
 import numpy as np
 from scipy.special import betainc, gammaln
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 
 THESIS_BETAS = {"e_a1": 1.64, "e_b1": 49.83, "e_a2": 3.07, "e_b2": 4.78, "d_max_um": 80.0}
 C_BETA = 0.3
@@ -89,7 +89,7 @@ def _params(params: Mapping | None, x_jet):
 
 def params_from_kernel(entry: Mapping) -> dict:
     """Plain parameters (d_max in µm) from a ``debris_psd`` kernel entry ``{"parameters": {name: {value, unit}}}``."""
-    from labreduce.units import convert
+    from labreduce.core.units import convert
 
     out = {}
     for k, v in entry["parameters"].items():

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from labreduce.errors import Flag, InputError
+from labreduce.core.errors import Flag, InputError
 
 BASES = {"q0": 0, "q1": 1, "q2": 2, "q3": 3}
 TIDY_COLUMNS = ["size_lo_um", "size_hi_um", "fraction", "basis", "record"]

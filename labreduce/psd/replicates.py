@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.psd.distribution import PSD
 from labreduce.psd.stats import summary
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from labreduce.errors import InputError
+from labreduce.core.errors import InputError
 from labreduce.psd.distribution import PSD, basis_order
 
 INTERPOLATIONS = ("linear", "log", "pchip")

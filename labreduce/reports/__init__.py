@@ -5,10 +5,10 @@ Reductions describe themselves as a list of :class:`Section` (``ReductionResult.
 version, SHA-256 of every raw file), a methods section (the reduction's own methods blocks, an index of every
 :class:`Equation` used with its thesis number, and a table of ``result.settings``), the reduction's sections, and a
 page listing every flag. Wording, section order and logo come from ``templates/report/*.toml``
-(:mod:`labreduce.reports.templates`); :func:`render_campaign_report` writes the campaign summary.
+(:mod:`labreduce.reports.templates`); :mod:`labreduce.campaign.report` writes the campaign summary.
 
 Numbers: every number printed goes through :func:`fmt_number` (4 significant digits; see
-:mod:`labreduce.reports.format`). Reductions writing numbers into :class:`Paragraph` text must use it as well, so
+:mod:`labreduce.core.format`). Reductions writing numbers into :class:`Paragraph` text must use it as well, so
 the report prints exactly what a test recomputes from the JSON.
 
 Optional hooks a result may define (duck-typed): ``materials() -> list[str]``, ``date_range() -> (first, last)``
@@ -32,51 +32,20 @@ import warnings
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pandas as pd
 
 from labreduce import __version__
-from labreduce.reports.format import fmt_interval, fmt_number, fmt_pm, fmt_value  # noqa: F401
+from labreduce.core.document import Equation, Figure, Paragraph, Section, Table  # noqa: F401
+from labreduce.core.format import fmt_interval, fmt_number, fmt_pm, fmt_value  # noqa: F401
 from labreduce.reports.templates import fill, load_template, logo_path
 
-__all__ = ["Section", "Paragraph", "Equation", "Table", "Figure", "render_kind_report", "render_campaign_report",
+__all__ = ["Section", "Paragraph", "Equation", "Table", "Figure", "render_kind_report",
            "render_result_report",
            "new_pdf", "title_page", "flags_section", "methods_section", "render_sections", "fmt_number",
            "fmt_interval", "fmt_pm", "fmt_value", "load_template"]
-
-
-@dataclass
-class Paragraph:
-    text: str
-
-
-@dataclass
-class Equation:
-    text: str  # plain-text / unicode form, e.g. "R⁻ = m_de / m_f"
-    number: str = ""  # thesis number, e.g. "3-6"
-
-
-@dataclass
-class Table:
-    caption: str
-    df: pd.DataFrame
-    col_widths: list[float] | None = None
-
-
-@dataclass
-class Figure:
-    caption: str
-    fig: Any  # a matplotlib Figure
-
-
-@dataclass
-class Section:
-    title: str
-    blocks: list = field(default_factory=list)
-    # True: always start a page; False: continue the current page when less than 60 % of it is used;
-    # None (default): start a page unless less than half of the current one is used
-    new_page: bool | None = None
 
 
 def fixed_date() -> datetime:
@@ -394,7 +363,7 @@ def title_page(pdf, title: str, subtitle: str, files: list[Path], extra: list[st
                root: Path | None = None, intro: str = "", logo: Path | None = None, logo_width: float = 30,
                files_heading: str = "Raw files (SHA-256)", organisation: str = "") -> None:
     """The first page: logo, title, subtitle, extra lines (version, materials, dates), intro, raw files' SHA-256."""
-    from labreduce.io import sha256
+    from labreduce.core.io import sha256
 
     pdf.add_page()
     if logo is not None:
@@ -645,7 +614,7 @@ def render_kind_report(kind, result, dest: Path, *, campaign: Path | None = None
         Extended with ``(figure caption, message)`` for every figure axis without a label or unit (they are also
         listed on the report's flags page).
     """
-    from labreduce.io import atomic_path
+    from labreduce.core.io import atomic_path
 
     tpl = load_template(kind.name, templates)
     campaign = campaign_of(kind, result, campaign)
@@ -675,23 +644,14 @@ def render_kind_report(kind, result, dest: Path, *, campaign: Path | None = None
     return Path(dest)
 
 
-def render_campaign_report(*args, **kwargs) -> Path:
-    """The campaign summary PDF (see :func:`labreduce.reports.campaign.render_campaign_report`)."""
-    from labreduce.reports.campaign import render_campaign_report as _r
-
-    return _r(*args, **kwargs)
-
-
 def render_result_report(result, dest: Path, *, name: str | None = None, title: str | None = None,
                          campaign: Path | None = None, templates: str | Path | None = None) -> Path:
-    """The PDF report of any :class:`~labreduce.results.ReductionResult` that is not an experiment kind (a PBM
+    """The PDF report of any :class:`~labreduce.core.result.ReductionResult` that is not an experiment kind (a PBM
     run, a work-precision benchmark, ...): the same title page, methods frame and flags page.
 
     ``name`` picks the template ``templates/report/<name>.toml`` (default ``result.kind``); ``title`` is the
     human title (default: the name).
     """
-    from labreduce.experiments import ExperimentKind
-
     name = name or getattr(result, "kind", "result")
-    kind = ExperimentKind(name=name, title=title or name, reduce=lambda *a, **k: result)
+    kind = SimpleNamespace(name=name, title=title or name, dirname=name, extra={})
     return render_kind_report(kind, result, dest, campaign=campaign, templates=templates)

@@ -23,7 +23,7 @@ def _is_unit(text: str) -> bool:
     t = re.sub(r"([A-Za-zµμ])([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)", lambda m: m.group(1) + "^" + m.group(2), t).translate(_SUP)
     t = re.sub(r"\s+", "*", t.strip())
     try:
-        from labreduce.units import ureg
+        from labreduce.core.units import ureg
 
         ureg.parse_units(t)
         return True
@@ -179,7 +179,7 @@ def missing_numbers(text: str, numbers, sig: int = 4) -> list[tuple[float, str]]
     ``1.450`` and ``1.45e+00`` all match 1.4501 at 4 significant digits, while ``1.5`` (2 digits) or ``1.4501``
     (5 digits) do not.
     """
-    from labreduce.reports.format import fmt_number
+    from labreduce.core.format import fmt_number
 
     values = number_tokens(text)
     missing = []

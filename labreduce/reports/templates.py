@@ -142,7 +142,7 @@ def _merge(base: dict, over: dict) -> dict:
 
 
 def _read_toml(path: Path) -> dict:
-    from labreduce.errors import InputError
+    from labreduce.core.errors import InputError
 
     try:
         with open(path, "rb") as f:

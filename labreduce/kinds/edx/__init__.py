@@ -1,0 +1,1 @@
+"""The edx experiment kind (registered by :mod:`labreduce.kinds.characterisation`)."""

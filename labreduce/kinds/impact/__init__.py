@@ -1,0 +1,2 @@
+"""The impact experiment kind."""
+from labreduce.kinds.impact import kind  # noqa: F401  (registers the kind)

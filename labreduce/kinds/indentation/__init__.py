@@ -1,0 +1,1 @@
+"""The indentation experiment kind (registered by :mod:`labreduce.kinds.characterisation`)."""

@@ -1,0 +1,1 @@
+"""The porosimetry experiment kind (registered by :mod:`labreduce.kinds.characterisation`)."""

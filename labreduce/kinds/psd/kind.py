@@ -1,0 +1,167 @@
+"""Experiment kind ``psd``: every PSD export in a campaign's ``psd/`` folder, with statistics, model fits and, for
+debris PSDs (all mass below ``d_max``), the two-beta deconvolution of thesis Eq 6-60 as a ``debris_psd`` kernel."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from labreduce.core.errors import Flag, InputError
+from labreduce.kinds import ExperimentKind, register
+from labreduce.core.result import ReductionResult
+
+# relative residuals: laser-diffraction class fractions scatter in proportion to their size (docs/decisions.md)
+DEFAULTS = {"interpolation": "auto", "d_max_um": 80.0, "debris_mass_fraction": 0.99, "max_components": 3,
+            "mixture_weighting": "relative"}
+
+
+@dataclass
+class PSDCampaignResult(ReductionResult):
+    samples: list[dict] = field(default_factory=list)
+    fits: list[dict] = field(default_factory=list)
+    mixtures: list[dict] = field(default_factory=list)
+    kernel_entries: list[dict] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {"samples": self.samples, "fits": self.fits, "mixtures": self.mixtures,
+                "flags": [f.to_dict() for f in self.flags], "settings": self.settings}
+
+    def report(self) -> str:
+        """Volume statistics per record (µm), the best model by AIC, and the debris deconvolutions."""
+        def um(v):
+            return "–" if v is None else f"{v:.4g}"
+
+        lines = [f"[[psd reduction]] {len(self.files)} file(s), {len(self.samples)} record(s)"]
+        for s in self.samples:
+            lines.append(f"    {Path(s['file']).name} #{s['record']}: Dv10 {um(s.get('dv10_um'))} µm, Dv50 "
+                         f"{um(s.get('dv50_um'))} µm, Dv90 {um(s.get('dv90_um'))} µm, D[3,2] {um(s.get('d32_um'))} µm, "
+                         f"D[4,3] {um(s.get('d43_um'))} µm, span {um(s.get('span'))}")
+            best = [f for f in self.fits if (f["file"], f["record"]) == (s["file"], s["record"]) and f["rank"] == 1]
+            if best:
+                lines.append(f"        best model (AIC): {best[0]['model']}")
+        for m in self.mixtures:
+            comps = "; ".join(f"w = {c['weight']:.3f}, e_a = {c['params']['e_a']:.3g}, e_b = {c['params']['e_b']:.3g}"
+                              for c in m["components"])
+            lines.append(f"    debris {Path(m['file']).name}: {m['n_components']} beta component(s) on "
+                         f"[0, {m['d_max_um']:g} µm]: {comps}")
+        lines += [f"    {fl}" for fl in self.flags]
+        return "\n".join(lines)
+
+    def tables(self) -> dict[str, pd.DataFrame]:
+        cols = ["file", "format", "name", "record", "dv10_um", "dv50_um", "dv90_um", "d32_um", "d43_um", "span"]
+        t = {"statistics": pd.DataFrame([{k: s.get(k) for k in cols} for s in self.samples])}
+        if self.fits:
+            t["model_fits"] = pd.DataFrame(self.fits)
+        return t
+
+    def figures(self) -> dict:
+        cached = getattr(self, "_figure_cache", None)
+        if cached is None:
+            from labreduce.cli.psd import psd_figure
+
+            cached = self._figure_cache = {"psd_overlay": psd_figure(self.files)} if self.files else {}
+        return dict(cached)
+
+    def report_sections(self) -> list:
+        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
+        from labreduce.core.format import fmt_number as fn
+
+        rows = [{"file": Path(s["file"]).name[:34], "record": s["record"], "Dv10 [µm]": fn(s.get("dv10_um")),
+                 "Dv50 [µm]": fn(s.get("dv50_um")), "Dv90 [µm]": fn(s.get("dv90_um")),
+                 "D[3,2] [µm]": fn(s.get("d32_um")), "D[4,3] [µm]": fn(s.get("d43_um")),
+                 "span [-]": fn(s.get("span"))} for s in self.samples]
+        sec = Section("Particle size distributions", [
+            Paragraph("Statistics follow ISO 9276-2: moment means D[p,q] from class geometric-mean sizes, "
+                      "percentiles by interpolation of the cumulative volume curve (the instrument family's own "
+                      "method where known, see docs/psd.md). Model fits (Gates-Gaudin-Schuhmann, Rosin-Rammler, "
+                      "log-normal) are ranked by AIC."),
+            Equation("D[p,q] = (Σ x_i^(p−3) q3_i / Σ x_i^(q−3) q3_i)^(1/(p−q))", "ISO 9276-2"),
+            Table("Volume-basis statistics of every record", pd.DataFrame(rows))])
+        if self.fits:
+            best = [f for f in self.fits if f.get("rank") == 1]
+            sec.blocks.append(Table("Best model per record (lowest AIC)", pd.DataFrame(
+                [{"file": Path(f["file"]).name[:34], "record": f["record"], "model": f["model"],
+                  "AIC [-]": fn(f["aic"])} for f in best])))
+        for m in self.mixtures:
+            comps = "; ".join(f"w={fn(c['weight'])} " + ", ".join(f"{k}={fn(v)}" for k, v in c["params"].items())
+                              for c in m["components"])
+            sec.blocks.append(Paragraph(f"{Path(m['file']).name} record {m['record']}: debris PSD deconvolved into "
+                                        f"{m['n_components']} beta component(s) on [0, {fn(m['d_max_um'])} µm] "
+                                        f"(chosen by BIC): {comps}."))
+        for name, fig in self.figures().items():
+            sec.blocks.append(Figure("Overlaid volume densities q3* and cumulative Q3 of every record", fig))
+        return [sec]
+
+    def summary_rows(self) -> list[dict]:
+        return [{"experiment": "psd", "material": "", "condition": f"{Path(s['file']).name} #{s['record']}",
+                 "n": 1, "quantity": "D[4,3]", "value": s.get("d43_um"), "unit": "um", "ci95_lo": None,
+                 "ci95_hi": None} for s in self.samples if s.get("d43_um") is not None]
+
+    def kernels(self) -> list[dict]:
+        return list(self.kernel_entries)
+
+
+def psd_files(folder: Path) -> list[Path]:
+    folder = Path(folder)
+    if folder.is_file():
+        return [folder]
+    return sorted(p for p in folder.rglob("*") if p.is_file() and not p.name.startswith((".", "~$"))
+                  and not p.name.lower().startswith("readme"))
+
+
+def reduce(path: Path, **settings) -> PSDCampaignResult:
+    """Read every PSD export under ``path`` and reduce it (statistics, model fits, debris deconvolution)."""
+    from labreduce.cli.psd import _volume, sample_stats
+    from labreduce.fits.mixture import deconvolve
+    from labreduce.fits.psd_models import MODELS, fit_psd_models
+    from labreduce.readers.psd import read_psd
+    from labreduce.psd.debris import debris_kernel_entry
+
+    st = {**DEFAULTS, **settings}
+    files = psd_files(path)
+    if not files:
+        raise InputError("no PSD export found", file=path, expected="instrument exports or sieve tables")
+    samples, fits, mixtures, kernels, flags = [], [], [], [], []
+    raw_flags: list[dict] = []
+    for f in files:
+        samples.extend(sample_stats(f, st["interpolation"], flags=raw_flags))
+        data = read_psd(f)
+        for p in data.distributions():
+            v = _volume(p)
+            skipped: list = []
+            try:
+                ranked = fit_psd_models(v, MODELS, (0.0, 1.0), "cumulative", skipped)
+            except InputError as e:
+                flags.append(Flag("fit_failed", f"{f.name} #{v.record}", e.message))
+                ranked = []
+            for rank, fit in enumerate(ranked, start=1):
+                fits.append({"file": str(f), "record": v.record, "model": fit.model, "rank": rank,
+                             "aic": fit.aic, "r2": fit.r2,
+                             **{f"{k}": float(val) for k, val in fit.params.items()},
+                             **{f"{k}_se": float(val) for k, val in fit.stderr.items()}})
+            below = float(np.sum(v.fractions[v.edges_um[1:] <= st["d_max_um"] * (1 + 1e-9)]))
+            if below >= st["debris_mass_fraction"]:
+                sel = deconvolve(v, "beta", int(st["max_components"]), "bic", st["d_max_um"],
+                                 weighting=st["mixture_weighting"])
+                best = sel.best
+                mixtures.append({"file": str(f), "record": v.record, "n_components": best.n_components,
+                                 "d_max_um": st["d_max_um"], "bic": best.bic,
+                                 "components": [{"weight": c.weight, "params": dict(c.params)}
+                                                for c in best.components]})
+                if best.n_components == 2:
+                    kernels.append(debris_kernel_entry(best, material=st.get("material", "F-CLC"),
+                                                       notes=f"two-beta deconvolution of {f.name} record {v.record}"))
+    for rf in raw_flags:
+        flags.append(Flag(rf.get("kind", "reader"), f"{Path(rf['file']).name}: {rf.get('where', '')}",
+                          rf.get("message", ""), level=rf.get("level", "warning")))
+    return PSDCampaignResult(kind="psd", files=files, flags=flags, settings=st, samples=samples, fits=fits,
+                             mixtures=mixtures, kernel_entries=kernels)
+
+
+register(ExperimentKind(
+    name="psd", title="Particle size distributions (laser diffraction, sieving, image analysis)", reduce=reduce,
+    order=40, help="Read every PSD export in a folder (format sniffed from the content): ISO 9276 statistics, "
+                   "GGS/RR/log-normal fits ranked by AIC, and the two-beta deconvolution of debris PSDs.",
+    extra={"path_help": "a PSD export (any supported instrument) or a folder of them", "settings": lambda: set(DEFAULTS)}))

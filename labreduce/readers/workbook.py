@@ -1,0 +1,652 @@
+"""Schema-driven reader for the data-entry workbooks (XLSX, or one CSV per sheet).
+
+A :class:`WorkbookSchema` lists the sheets and their columns (name, unit, type, bounds). :func:`read_workbook`
+reads an ``.xlsx`` file, or a folder holding ``<sheet>.csv`` files, validates every cell and returns one
+DataFrame per sheet with canonical headers (``m_feed_g``), values in the template's units, and a ``_row`` column
+holding the row number a person sees in the file. Anything it cannot trust raises
+:class:`~labreduce.core.errors.InputError` naming file, sheet, row and column; anything it accepts but changed (a unit
+converted from the header, a decimal comma) is recorded as a :class:`~labreduce.core.errors.Flag`.
+
+Workbooks are opened with ``data_only=True`` and ``read_only=True``: cached values only, no formula, macro or
+external link is evaluated.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+import zipfile
+from dataclasses import dataclass, field
+from datetime import datetime, date
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from labreduce.core.errors import Flag, InputError
+from labreduce.core.units import HEADER_UNITS, Q_
+
+MAX_XLSX_UNCOMPRESSED = 200 * 1024 * 1024  # refuse zip bombs before openpyxl inflates them
+MAX_ROWS = 2_000_000
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a data-entry sheet.
+
+    ``unit`` is the header suffix key of :data:`labreduce.core.units.HEADER_UNITS` (``"g"``, ``"um"``, ``"m_s"``) or
+    ``None`` for a unitless column; the header is ``f"{name}_{unit}"``.
+    """
+
+    name: str
+    unit: str | None = None
+    kind: str = "float"  # float | int | str | bool | datetime
+    required: bool = True  # the column must be present
+    blank_ok: bool = False  # a blank cell is allowed (becomes ``default``)
+    default: Any = None  # value for blank cells / absent optional column
+    min: float | None = None
+    max: float | None = None
+    min_exclusive: bool = False
+    max_exclusive: bool = False
+    choices: tuple | None = None
+    description: str = ""
+
+    @property
+    def header(self) -> str:
+        return f"{self.name}_{self.unit}" if self.unit else self.name
+
+    def bounds_text(self) -> str:
+        lo = "" if self.min is None else (f"> {self.min:g}" if self.min_exclusive else f">= {self.min:g}")
+        hi = "" if self.max is None else (f"< {self.max:g}" if self.max_exclusive else f"<= {self.max:g}")
+        return " and ".join(x for x in (lo, hi) if x)
+
+
+@dataclass(frozen=True)
+class Sheet:
+    name: str
+    columns: tuple[Column, ...]
+    required: bool = True
+    description: str = ""
+    example_rows: tuple = ()  # rows (dicts keyed by header) written into the template as a guide
+    unique: tuple[str, ...] = ()  # headers whose combination must be unique
+
+    def column(self, header: str) -> Column:
+        for c in self.columns:
+            if c.header == header or c.name == header:
+                return c
+        raise KeyError(header)
+
+
+@dataclass(frozen=True)
+class WorkbookSchema:
+    kind: str
+    sheets: tuple[Sheet, ...]
+    instructions: str = ""
+
+    def sheet(self, name: str) -> Sheet:
+        for s in self.sheets:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+
+@dataclass
+class Workbook:
+    """What :func:`read_workbook` returns: the validated sheets and where they came from."""
+
+    path: Path
+    sheets: dict[str, pd.DataFrame]
+    files: list[Path]
+    flags: list[Flag] = field(default_factory=list)
+
+    def __getitem__(self, name: str) -> pd.DataFrame:
+        return self.sheets[name]
+
+    def get(self, name: str) -> pd.DataFrame | None:
+        return self.sheets.get(name)
+
+    def source(self, sheet: str) -> str:
+        """The file a sheet came from (the workbook, or the sheet's CSV)."""
+        df = self.sheets.get(sheet)
+        if df is not None and "file" in df.attrs:
+            return df.attrs["file"]
+        return str(self.path)
+
+
+# --------------------------------------------------------------------------------------------- raw cell access
+
+def _normalise_header(h: Any) -> str:
+    s = "" if h is None else str(h).strip()
+    s = s.replace("\ufeff", "")
+    s = re.sub(r"\s*[\[(]\s*([^\])]*)\s*[\])]\s*$", lambda m: "_" + m.group(1), s)  # "m_feed [g]" -> m_feed_g
+    s = s.replace("µ", "u").replace("μ", "u").replace("/", "_").replace("³", "3").replace("°", "deg")
+    s = re.sub(r"[\s\-]+", "_", s)
+    return s.strip("_")
+
+
+def _col_letter(i: int) -> str:
+    s = ""
+    i += 1
+    while i:
+        i, r = divmod(i - 1, 26)
+        s = chr(65 + r) + s
+    return s
+
+
+def _check_zip(path: Path) -> None:
+    try:
+        with zipfile.ZipFile(path) as z:
+            total = sum(i.file_size for i in z.infolist())
+    except zipfile.BadZipFile:
+        raise InputError("not a valid .xlsx workbook (not a zip archive: truncated, or a CSV/other file "
+                         "renamed to .xlsx)", file=path, expected="an Excel 2007+ workbook") from None
+    if total > MAX_XLSX_UNCOMPRESSED:
+        raise InputError(f"workbook inflates to {total / 1e6:.0f} MB (possible zip bomb); refused",
+                         file=path, expected=f"at most {MAX_XLSX_UNCOMPRESSED / 1e6:.0f} MB uncompressed")
+
+
+def _xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
+    """Rows of every sheet as (row_number, values), using cached values only."""
+    import openpyxl
+
+    _check_zip(path)
+    try:
+        wb = openpyxl.load_workbook(path, read_only=True, data_only=True, keep_links=False)
+    except Exception as e:  # openpyxl raises many types on damaged files
+        raise InputError(f"cannot open workbook ({type(e).__name__}: {e})", file=path,
+                         expected="an Excel 2007+ workbook") from None
+    out = {}
+    try:
+        for ws in wb.worksheets:
+            rows = []
+            try:
+                for r, values in enumerate(ws.iter_rows(values_only=True), start=1):
+                    if r > MAX_ROWS:
+                        raise InputError(f"sheet has more than {MAX_ROWS} rows", file=path, sheet=ws.title)
+                    rows.append((r, list(values)))
+            except InputError:
+                raise
+            except Exception as e:  # read-only sheets are parsed lazily: damaged XML (or a DTD) fails here
+                raise InputError(f"cannot read sheet ({type(e).__name__}: {e})", file=path, sheet=ws.title,
+                                 expected="a sheet of plain cells (no DTD or entities)") from None
+            out[ws.title] = rows
+    finally:
+        wb.close()
+    if any(v is None for rows in out.values() for _, vals in rows for v in vals):
+        _mark_uncached_formulas(path, out)
+    return out
+
+
+class _UncachedFormula(str):
+    """A formula cell whose workbook holds no cached value (saved by a tool that does not compute)."""
+
+
+def _mark_uncached_formulas(path: Path, sheets: dict) -> None:
+    """Blank cached values may be formulas never computed: read the formulas (as text, never evaluated)."""
+    import openpyxl
+
+    wb = openpyxl.load_workbook(path, read_only=True, data_only=False, keep_links=False)
+    try:
+        for ws in wb.worksheets:
+            rows = sheets.get(ws.title)
+            if rows is None:
+                continue
+            for (r, vals), raw in zip(rows, ws.iter_rows(values_only=True)):
+                for j, v in enumerate(vals):
+                    if v is None and j < len(raw) and isinstance(raw[j], str) and raw[j].startswith("="):
+                        vals[j] = _UncachedFormula(raw[j])
+    finally:
+        wb.close()
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    if raw.startswith(b"\xff\xfe") or raw.startswith(b"\xfe\xff"):
+        return raw.decode("utf-16")
+    if raw.startswith(b"\xef\xbb\xbf"):
+        return raw[3:].decode("utf-8")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    if b"\x00" in raw[:4096]:
+        raise InputError("binary or UTF-16 text without a byte-order mark", file=path,
+                         expected="a text CSV in UTF-8, UTF-16 (with BOM) or cp1252")
+    return raw.decode("cp1252", errors="strict")
+
+
+def _csv_rows(path: Path) -> list[tuple[int, list[Any]]]:
+    raw = path.read_bytes()
+    if not raw.strip():
+        raise InputError("file is empty", file=path, expected="a header row and data rows")
+    try:
+        text = _decode(raw, path)
+    except UnicodeDecodeError as e:
+        raise InputError(f"cannot decode text ({e.reason} at byte {e.start})", file=path,
+                         expected="UTF-8, UTF-16 with BOM, or cp1252 text") from None
+    sample = text[:8192]
+    try:
+        dialect = csv.Sniffer().sniff(sample, delimiters=",;\t")
+        delim = dialect.delimiter
+    except csv.Error:
+        delim = ","
+    if "\x00" in text:
+        raise InputError("NUL characters in text (binary data, or UTF-16 without a byte-order mark)", file=path,
+                         expected="a text CSV")
+    rows = []
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delim)
+    try:
+        for i, rec in enumerate(reader, start=1):
+            if i > MAX_ROWS:
+                raise InputError(f"more than {MAX_ROWS} rows", file=path)
+            rows.append((reader.line_num, [c if c.strip() != "" else None for c in rec]))
+    except csv.Error as e:
+        raise InputError(f"malformed CSV ({e})", file=path, row=reader.line_num,
+                         expected="delimited text with balanced quotes") from None
+    return rows
+
+
+# ------------------------------------------------------------------------------------------------ cell parsing
+
+_NUM_RE = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
+
+
+def _parse_float(v: Any, col: Column, where: dict, flags: list[Flag]) -> float:
+    if isinstance(v, bool):
+        raise InputError("a true/false value in a numeric column", expected="a number", got=v, **where)
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        f = float(v)
+    elif isinstance(v, str):
+        s = v.strip().replace("\u2212", "-")
+        if s.lower().lstrip("+-") in ("inf", "infinity", "nan", "#num!", "#div/0!"):
+            raise InputError("non-finite number", expected=f"a finite number{_unit_text(col)}", got=v, **where)
+        if _NUM_RE.match(s):
+            if "," in s:
+                flags.append(Flag("decimal_comma", _where_text(where), f"read '{s}' as {s.replace(',', '.')}",
+                                  level="warning"))
+                s = s.replace(",", ".")
+            f = float(s)
+        else:
+            raise InputError("text in a numeric cell", expected=f"a number{_unit_text(col)}", got=v, **where)
+    elif isinstance(v, (datetime, date)):
+        raise InputError("a date in a numeric cell", expected=f"a number{_unit_text(col)}", got=str(v), **where)
+    else:
+        raise InputError("unreadable cell", expected="a number", got=v, **where)
+    if not math.isfinite(f):
+        raise InputError("non-finite number", expected=f"a finite number{_unit_text(col)}", got=v, **where)
+    return f
+
+
+def _unit_text(col: Column) -> str:
+    return f" in {HEADER_UNITS.get(col.unit, col.unit)}" if col.unit else ""
+
+
+def _where_text(where: dict) -> str:
+    return InputError("", **where).where()
+
+
+_TRUE = {"true", "yes", "y", "1", "washed", "t", "x"}
+_FALSE = {"false", "no", "n", "0", "f", "non-washed", "unwashed", "not washed"}
+
+
+def _parse_cell(v: Any, col: Column, where: dict, flags: list[Flag]) -> Any:
+    if isinstance(v, _UncachedFormula):
+        raise InputError("formula without a cached value (the workbook was saved by a program that does not "
+                         "compute formulas; nothing is evaluated here)", expected="a value: open and save the "
+                         "workbook in a spreadsheet program, or paste values", got=str(v), **where)
+    if col.kind in ("float", "int"):
+        f = _parse_float(v, col, where, flags)
+        if col.kind == "int":
+            if f != int(f):
+                raise InputError("not a whole number", expected="an integer", got=v, **where)
+            f = int(f)
+        return f
+    if col.kind == "bool":
+        if isinstance(v, bool):
+            return v
+        s = str(v).strip().lower()
+        if s in _TRUE:
+            return True
+        if s in _FALSE:
+            return False
+        raise InputError("not a true/false value", expected="true or false", got=v, **where)
+    if col.kind == "datetime":
+        if isinstance(v, datetime):
+            return pd.Timestamp(v)
+        if isinstance(v, date):
+            return pd.Timestamp(v)
+        try:
+            ts = pd.Timestamp(str(v).strip())
+        except (ValueError, TypeError):
+            raise InputError("not a date and time", expected="an ISO date-time such as 2019-03-01 08:30",
+                             got=v, **where) from None
+        if pd.isna(ts):
+            raise InputError("not a date and time", expected="an ISO date-time", got=v, **where)
+        return ts
+    # str
+    s = str(v).strip()
+    if isinstance(v, float) and v == int(v):
+        s = str(int(v))
+    if col.choices:
+        for c in col.choices:
+            if s.lower() == str(c).lower():
+                return c
+        raise InputError("value not allowed", expected="one of " + ", ".join(map(str, col.choices)), got=v,
+                         **where)
+    return s
+
+
+def _check_bounds(val: Any, col: Column, where: dict) -> None:
+    if col.kind not in ("float", "int"):
+        return
+    bad = False
+    if col.min is not None and (val < col.min or (col.min_exclusive and val == col.min)):
+        bad = True
+    if col.max is not None and (val > col.max or (col.max_exclusive and val == col.max)):
+        bad = True
+    if bad:
+        what = "negative value" if col.min == 0 and val < 0 else "value out of range"
+        raise InputError(what, expected=f"a number {col.bounds_text()}{_unit_text(col)}", got=val, **where)
+
+
+# ------------------------------------------------------------------------------------------- header matching
+
+def _header_unit_factor(header: str, col: Column) -> tuple[float, float, str] | None:
+    """If ``header`` is ``col.name`` with another unit suffix of the same dimension, return (scale, offset, unit)."""
+    if not col.unit:
+        return None
+    if not header.lower().startswith(col.name.lower() + "_"):
+        return None
+    suffix = header[len(col.name) + 1:]
+    unit = HEADER_UNITS.get(suffix)
+    if unit is None:
+        for k, u in HEADER_UNITS.items():
+            if k.lower() == suffix.lower():
+                unit = u
+                break
+    if unit is None:
+        return None
+    target = HEADER_UNITS.get(col.unit, col.unit)
+    try:
+        a = Q_(0.0, unit).to(target).magnitude
+        b = Q_(1.0, unit).to(target).magnitude
+    except Exception:
+        return None
+    return (b - a, a, unit)
+
+
+def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[Flag]):
+    """Return {canonical header: (index, scale, offset)} and check for duplicates and missing columns."""
+    norm = [_normalise_header(h) for h in header_row]
+    seen: dict[str, int] = {}
+    for i, h in enumerate(norm):
+        if not h:
+            continue
+        key = h.lower()
+        if key in seen:
+            raise InputError("duplicated column header", column=h, expected="each column once",
+                             got=f"columns {_col_letter(seen[key])} and {_col_letter(i)}", **where)
+        seen[key] = i
+    mapping = {}
+    used = set()
+    for col in sheet.columns:
+        idx = seen.get(col.header.lower())
+        conv = (1.0, 0.0, None)
+        if idx is None:
+            for i, h in enumerate(norm):
+                if i in used or not h:
+                    continue
+                f = _header_unit_factor(h, col)
+                if f is not None:
+                    idx, conv = i, f
+                    flags.append(Flag("unit_converted", _where_text({**where, "column": h}),
+                                      f"column '{h}' read in {f[2]} and converted to "
+                                      f"{HEADER_UNITS.get(col.unit, col.unit)} ('{col.header}')", level="info"))
+                    break
+        if idx is None:
+            if col.required:
+                raise InputError("missing column", column=col.header,
+                                 expected="headers " + ", ".join(c.header for c in sheet.columns if c.required),
+                                 **where)
+            continue
+        used.add(idx)
+        mapping[col.header] = (idx, conv[0], conv[1])
+    extra = [h for i, h in enumerate(norm) if h and i not in used]
+    if extra:
+        flags.append(Flag("ignored_columns", _where_text(where), "columns not in the template ignored: "
+                          + ", ".join(extra), level="info"))
+    return mapping
+
+
+def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dict,
+                     flags: list[Flag]) -> pd.DataFrame:
+    rows = [(r, vals) for r, vals in rows if any(v is not None and str(v).strip() != "" for v in vals)]
+    if not rows:
+        raise InputError("sheet is empty", expected="a header row " + ", ".join(c.header for c in sheet.columns),
+                         **where)
+    (hdr_row, header), data = rows[0], rows[1:]
+    mapping = _map_headers(header, sheet, {**where, "row": hdr_row}, flags)
+    records = []
+    for r, vals in data:
+        rec = {"_row": r}
+        for col in sheet.columns:
+            if col.header not in mapping:
+                rec[col.header] = col.default
+                continue
+            idx, scale, offset = mapping[col.header]
+            v = vals[idx] if idx < len(vals) else None
+            cw = {**where, "row": r, "column": col.header}
+            if v is None or (isinstance(v, str) and v.strip() == ""):
+                if col.blank_ok or col.default is not None:
+                    rec[col.header] = col.default
+                    continue
+                raise InputError("blank cell", expected=f"a value{_unit_text(col)}", **cw)
+            val = _parse_cell(v, col, cw, flags)
+            if col.kind == "float":
+                val = val * scale + offset
+            _check_bounds(val, col, cw)
+            rec[col.header] = val
+        records.append(rec)
+    df = pd.DataFrame.from_records(records, columns=["_row"] + [c.header for c in sheet.columns])
+    if sheet.unique and len(df):
+        key = list(sheet.unique)
+        dup = df[df.duplicated(key, keep="first")]
+        if len(dup):
+            r = dup.iloc[0]
+            first = df[(df[key] == r[key]).all(axis=1)].iloc[0]
+            raise InputError("duplicated " + "/".join(key), row=int(r["_row"]), column=key[0],
+                             expected="each value once",
+                             got=f"{'/'.join(str(r[k]) for k in key)} (also in row {int(first['_row'])})", **where)
+    return df
+
+
+# -------------------------------------------------------------------------------------------------- the API
+
+def workbook_files(path: str | Path, schema: WorkbookSchema | None = None) -> list[Path]:
+    """The workbooks in a folder: ``*.xlsx`` files, and sub-folders (or the folder itself) holding sheet CSVs.
+
+    With ``schema``, a CSV folder counts only when it holds a CSV named after one of the schema's required sheets
+    (so other CSV files in a campaign folder, such as PSD exports, are not taken for workbooks).
+    """
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    out = sorted(p for p in path.glob("*.xlsx") if not p.name.startswith(("~$", ".")))
+    csv_dirs = sorted({p.parent for p in path.rglob("*.csv")})
+    csv_dirs = [d for d in csv_dirs if not any(part.startswith(".") for part in d.relative_to(path).parts)]
+    if schema is not None:
+        names = {s.name for s in schema.sheets if s.required}
+        csv_dirs = [d for d in csv_dirs if any((d / f"{n}.csv").exists() for n in names)]
+    return out + csv_dirs
+
+
+def find_workbooks(path: str | Path, schema: WorkbookSchema, label: str | None = None) -> list[Path]:
+    """:func:`workbook_files` of ``path``, refusing a path that holds none (InputError naming the sheets looked for)."""
+    files = workbook_files(path, schema)
+    if not files:
+        sheets = ", ".join(f"{s.name}.csv" for s in schema.sheets if s.required)
+        raise InputError(f"no {label or schema.kind} workbook found", file=path,
+                         expected=f"*.xlsx files or folders of sheet CSVs ({sheets})")
+    return files
+
+
+def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
+    """Read and validate one data-entry workbook.
+
+    Parameters
+    ----------
+    path : path
+        An ``.xlsx`` file, a folder of ``<sheet>.csv`` files, or a single ``<sheet>.csv`` (its folder is read).
+    schema : WorkbookSchema
+        The sheets and columns expected.
+
+    Returns
+    -------
+    Workbook
+        ``.sheets`` maps sheet name to a DataFrame (canonical headers, template units, ``_row``); optional
+        sheets that are absent are missing from the mapping.
+    """
+    path = Path(path)
+    flags: list[Flag] = []
+    if not path.exists():
+        raise InputError("no such file or folder", file=path)
+    raw: dict[str, tuple[Path, list]] = {}
+    if path.is_file() and path.suffix.lower() == ".csv":
+        path = path.parent
+    if path.is_dir():
+        for s in schema.sheets:
+            f = path / f"{s.name}.csv"
+            if f.exists():
+                raw[s.name] = (f, _csv_rows(f))
+        if not raw:
+            raise InputError("no sheet CSV files found", file=path,
+                             expected="files " + ", ".join(f"{s.name}.csv" for s in schema.sheets))
+        files = sorted(f for f, _ in raw.values())
+    elif path.suffix.lower() in (".xlsx", ".xlsm"):
+        sheets = _xlsx_sheets(path)
+        lower = {k.strip().lower(): k for k in sheets}
+        for s in schema.sheets:
+            k = lower.get(s.name.lower())
+            if k is not None:
+                raw[s.name] = (path, sheets[k])
+        files = [path]
+    else:
+        raise InputError("unsupported file type", file=path, expected="an .xlsx workbook or a folder of sheet CSVs")
+    out = {}
+    for s in schema.sheets:
+        if s.name not in raw:
+            if s.required:
+                raise InputError("missing sheet", file=path, sheet=s.name,
+                                 expected="sheets " + ", ".join(x.name for x in schema.sheets if x.required))
+            continue
+        f, rows = raw[s.name]
+        where = {"file": str(f), "sheet": s.name if f.suffix.lower() != ".csv" else s.name}
+        df = _table_from_rows(rows, s, where, flags)
+        df.attrs["file"] = str(f)
+        df.attrs["sheet"] = s.name
+        out[s.name] = df
+    return Workbook(path=path, sheets=out, files=files, flags=flags)
+
+
+def row_error(df: pd.DataFrame, i: int, column: str | None, message: str, **kw) -> InputError:
+    """An :class:`InputError` for row position ``i`` of a sheet DataFrame read by :func:`read_workbook`."""
+    row = int(df["_row"].iloc[i]) if "_row" in df.columns else None
+    return InputError(message, file=df.attrs.get("file"), sheet=df.attrs.get("sheet"), row=row, column=column, **kw)
+
+
+def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
+    """Write the blank data-entry workbook for ``schema``: an instructions sheet, then one sheet per table."""
+    import openpyxl
+    from openpyxl.styles import Font, PatternFill
+    from openpyxl.comments import Comment
+
+    from labreduce.core.io import atomic_path
+
+    wb = openpyxl.Workbook()
+    ws = wb.active
+    ws.title = "instructions"
+    ws["A1"] = f"labreduce data-entry workbook: {schema.kind}"
+    ws["A1"].font = Font(bold=True, size=14)
+    r = 3
+    for line in schema.instructions.strip().splitlines():
+        ws.cell(row=r, column=1, value=line)
+        r += 1
+    r += 1
+    for s in schema.sheets:
+        ws.cell(row=r, column=1, value=f"Sheet '{s.name}'" + ("" if s.required else " (optional)")).font = Font(bold=True)
+        r += 1
+        if s.description:
+            ws.cell(row=r, column=1, value=s.description)
+            r += 1
+        for c in s.columns:
+            unit = HEADER_UNITS.get(c.unit, c.unit) if c.unit else "-"
+            extra = []
+            if not c.required or c.blank_ok:
+                extra.append("may be blank" if c.blank_ok else "optional")
+            if c.default is not None:
+                extra.append(f"default {c.default}")
+            if c.choices:
+                extra.append("one of " + "/".join(map(str, c.choices)))
+            if c.bounds_text():
+                extra.append(c.bounds_text())
+            ws.cell(row=r, column=2, value=c.header)
+            ws.cell(row=r, column=3, value=unit)
+            ws.cell(row=r, column=4, value=c.description + (f" ({'; '.join(extra)})" if extra else ""))
+            r += 1
+        r += 1
+    ws.column_dimensions["A"].width = 30
+    ws.column_dimensions["B"].width = 22
+    ws.column_dimensions["D"].width = 90
+    fill = PatternFill("solid", fgColor="DDEBF7")
+    for s in schema.sheets:
+        sh = wb.create_sheet(s.name)
+        for j, c in enumerate(s.columns, start=1):
+            cell = sh.cell(row=1, column=j, value=c.header)
+            cell.font = Font(bold=True)
+            cell.fill = fill
+            if c.description:
+                cell.comment = Comment(c.description, "labreduce")
+            sh.column_dimensions[_col_letter(j - 1)].width = max(12, len(c.header) + 2)
+        for i, ex in enumerate(s.example_rows, start=2):
+            for j, c in enumerate(s.columns, start=1):
+                if c.header in ex:
+                    sh.cell(row=i, column=j, value=ex[c.header])
+    wb.properties.creator = "labreduce"
+    fixed = datetime(2020, 1, 1)
+    wb.properties.created = fixed
+    wb.properties.modified = fixed
+    with atomic_path(dest, suffix=".xlsx") as tmp:
+        wb.save(tmp)
+        _fix_zip_times(tmp)
+    return Path(dest)
+
+
+def write_workbook(dest: str | Path, sheets: dict[str, pd.DataFrame]) -> Path:
+    """Write DataFrames as sheets of an ``.xlsx`` (used by the example-data generators); reruns give identical
+    bytes."""
+    from labreduce.core.io import atomic_path
+
+    with atomic_path(dest, suffix=".xlsx") as tmp:
+        with pd.ExcelWriter(tmp, engine="openpyxl") as xw:
+            for name, df in sheets.items():
+                df.to_excel(xw, sheet_name=name, index=False)
+            xw.book.properties.created = datetime(2020, 1, 1)
+            xw.book.properties.modified = datetime(2020, 1, 1)
+            xw.book.properties.creator = "labreduce"
+        _fix_zip_times(tmp)
+    return Path(dest)
+
+
+def _fix_zip_times(path: Path) -> None:
+    """Rewrite an .xlsx in place with fixed zip member times and modification date: openpyxl stamps both with the
+    current time, which would change the file's SHA-256 (shown on report title pages) on every rerun."""
+    with zipfile.ZipFile(path) as z:
+        items = [(i.filename, z.read(i.filename)) for i in z.infolist()]
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in items:
+            if name == "docProps/core.xml":
+                data = re.sub(rb"(<dcterms:modified[^>]*>)[^<]*", rb"\g<1>2020-01-01T00:00:00Z", data)
+            info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            z.writestr(info, data)
