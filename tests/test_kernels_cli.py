@@ -110,7 +110,7 @@ def test_export_campaign_collects_reduction_kernels(tmp_path, monkeypatch, capsy
         def reduce(self, folder, **settings):
             return FakeResult(self.name, [sp] if self.name == "impact" else [jet, jet], files=[raw])
 
-    monkeypatch.setattr(experiments, "find_in_campaign",
+    monkeypatch.setattr(kinds, "find_in_campaign",
                         lambda c: [(Kind("impact"), raw.parent), (Kind("jet"), raw.parent)])
     out = tmp_path / "k.json"
     assert main(["kernels", "export", str(tmp_path / "campaign"), "-o", str(out), "--json"]) == 0

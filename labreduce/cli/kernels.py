@@ -14,23 +14,27 @@ import sys
 import warnings
 from pathlib import Path
 
+from labreduce import kinds
+from labreduce.campaign.kernels import export_campaign
+from labreduce.cli.main import CommandError, emit, parse_set_options, progress
+from labreduce.core.errors import InputError
+from labreduce.core.units import Q_
+from labreduce.kernels import dump, load, thesis_kernels
+from labreduce.kernels.check import check, schema_problems
+from labreduce.kernels.format import read_document
+from labreduce.kernels.evaluate import KernelValidityWarning, evaluate, threshold, uncertainty
+from labreduce.kernels.units import unit_factor
+
 EXIT_OK, EXIT_INPUT = 0, 2
 
 
 def _settings_for(args):
     """Reduction settings from ``--set KEY=VALUE``, each kind getting the ones it knows (the kinds' own options
     belong to ``labreduce reduce``)."""
-    from labreduce import kinds
-    from labreduce.cli.main import parse_set_options
-
     return kinds.route_settings(parse_set_options(getattr(args, "set", None)))
 
 
 def cmd_export(args) -> int:
-    from labreduce.cli.main import CommandError, emit, progress
-    from labreduce.kernels import dump, thesis_kernels
-    from labreduce.campaign.kernels import export_campaign
-
     if args.thesis and args.campaign:
         raise CommandError("give either CAMPAIGN_DIR or --thesis, not both")
     if not args.thesis and not args.campaign:
@@ -85,10 +89,6 @@ def show_text(ks) -> str:
 
 
 def cmd_show(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.kernels import load
-    from labreduce.kernels.format import unit_factor
-
     ks = load(Path(args.file))
     doc = {"file": str(args.file), "schema_version": ks.schema_version, "created": ks.created,
            "kernels": [{"name": k.name, "type": k.type, "material": k.material, "equation": k.equation,
@@ -101,9 +101,6 @@ def cmd_show(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.kernels.format import check, read_document, schema_problems
-
     doc = read_document(Path(args.file))
     problems = check(doc)
     if not [p for p in problems if p.level == "error"]:
@@ -124,9 +121,6 @@ def cmd_check(args) -> int:
 
 
 def _parse_input(text: str):
-    from labreduce.core.errors import InputError
-    from labreduce.core.units import Q_
-
     if "=" not in text:
         raise InputError("an input is NAME=VALUE (e.g. u_jet=55 or d_or='5 mm')", field=text)
     name, value = (s.strip() for s in text.split("=", 1))
@@ -141,11 +135,19 @@ def _parse_input(text: str):
                          "'number unit'", got=value) from None
 
 
-def cmd_eval(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.kernels import load
-    from labreduce.kernels.evaluate import KernelValidityWarning, evaluate, threshold, uncertainty
+def _transition_velocity(k, inputs: dict, strict: bool):
+    """The kernel type's transition velocity at ``inputs`` less the velocity itself; None when the type has none
+    or the other inputs are not enough."""
+    kt = k.kind
+    if kt.threshold is None:
+        return None
+    try:
+        return threshold(k, strict=strict, **{n: v for n, v in inputs.items() if n not in kt.velocity_inputs})
+    except Exception:  # the transition velocity is extra information: a missing input just leaves it out
+        return None
 
+
+def cmd_eval(args) -> int:
     ks = load(Path(args.file))
     k = ks.get(args.kernel) if args.kernel in ks.names else ks.find(args.kernel)
     inputs = dict(_parse_input(t) for t in args.inputs)
@@ -153,20 +155,14 @@ def cmd_eval(args) -> int:
         warnings.simplefilter("always", KernelValidityWarning)
         value = evaluate(k, strict=args.strict, **inputs)
         _, se = uncertainty(k, **inputs)
-        th = None
-        if k.type in ("single_particle", "jet", "cyclone"):
-            th_inputs = {n: v for n, v in inputs.items() if n not in ("v", "v_p", "velocity", "u_jet", "u_or", "u_gas",
-                                                                      "u_cyc", "u_cyc_in")}
-            try:
-                th = threshold(k, strict=args.strict, **th_inputs)
-            except Exception:
-                th = None
+        th = _transition_velocity(k, inputs, args.strict)
     for w in caught:
         print(f"labreduce: warning: {w.message}", file=sys.stderr)
     out = k.kind.output
-    b_name = {"single_particle": "b_sp", "jet": "b_jet", "cyclone": "b_cyc"}.get(k.type)
+    b_name = k.kind.intercept
+    # a zero (e.g. model-selected) intercept: no transition velocity, not "0 m/s"
     no_threshold = b_name is not None and b_name in k.params_si and k.params_si[b_name] <= 0
-    if no_threshold:  # a zero (e.g. model-selected) intercept: no transition velocity, not "0 m/s"
+    if no_threshold:
         th = None
     doc = {"kernel": k.name, "type": k.type, out: value, "stderr": se, "unit": k.kind.output_unit,
            "transition_velocity_m_s": th, "warnings": [str(w.message) for w in caught]}

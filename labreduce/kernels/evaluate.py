@@ -1,7 +1,7 @@
 """Evaluate kernels: one pure function per kernel type, on plain SI floats (or numpy arrays).
 
 Each ``*_rate`` / ``*_extent`` / ``*_density`` function takes the kernel's ``params_si`` mapping and the inputs in
-SI units. :func:`evaluate` dispatches on ``kernel.type``, fills inputs the kernel carries (``rho_p``, ``u_mf``),
+SI units. :func:`evaluate` looks up ``kernel.kind`` (the type's record in :mod:`labreduce.kernels.types`), fills inputs the kernel carries (``rho_p``, ``u_mf``),
 converts pint quantities, and checks the inputs against the kernel's validity ranges: outside them it warns
 (:class:`KernelValidityWarning`) or, with ``strict=True``, raises :class:`~labreduce.core.errors.InputError`.
 
@@ -10,6 +10,7 @@ References: thesis Eqs 3-14, 4-3, 4-4 (exponent +1/3), 4-45/4-46, 5-25, 6-43, 6-
 """
 from __future__ import annotations
 
+import inspect
 import math
 import warnings
 from typing import Mapping
@@ -18,7 +19,8 @@ import numpy as np
 from scipy.special import gammaln
 
 from labreduce.core.errors import InputError
-from labreduce.kernels.types import canonical_input
+from labreduce.core.units import ureg
+from labreduce.kernels.units import format_dimension, same_dimension
 
 
 class KernelValidityWarning(UserWarning):
@@ -223,9 +225,6 @@ def debris_psd_density(p: Mapping[str, float], d_p, X_jet=None, factorials: str 
 
 def _si_input(name: str, value, spec) -> object:
     """Accept a plain SI number/array or a pint quantity of the input's dimension."""
-    from labreduce.kernels.format import format_dimension, same_dimension
-    from labreduce.core.units import ureg
-
     if isinstance(value, ureg.Quantity):
         dim = {k: float(v) for k, v in dict(value.dimensionality).items() if v}
         if not same_dimension(dim, spec.dimension):
@@ -240,7 +239,7 @@ def check_validity(kernel, inputs: Mapping[str, object], strict: bool = False, r
     """Messages for inputs outside the kernel's validity ranges; warns, or raises InputError when ``strict``."""
     out = []
     for q, (lo, hi) in kernel.validity_si.items():
-        qi = canonical_input(kernel.type, q)
+        qi = kernel.kind.canonical_input(q)
         if qi not in inputs or inputs[qi] is None:
             continue
         x = inputs[qi]
@@ -268,20 +267,6 @@ def check_validity(kernel, inputs: Mapping[str, object], strict: bool = False, r
     return out
 
 
-_DISPATCH = {
-    "single_particle": single_particle_extent,
-    "jet": jet_rate,
-    "bubbling_bed": bubbling_bed_rate,
-    "cyclone": cyclone_extent,
-    "debris_psd": debris_psd_density,
-}
-
-_THRESHOLD = {
-    "single_particle": single_particle_v0,
-    "jet": jet_u0,
-    "cyclone": cyclone_u0,
-}
-
 _OPTIONS = {"clip", "form", "factorials"}
 
 
@@ -289,16 +274,12 @@ _SIGNATURES: dict = {}
 
 
 def _signature(func):
-    import inspect
-
     if func not in _SIGNATURES:
         _SIGNATURES[func] = inspect.signature(func).parameters
     return _SIGNATURES[func]
 
 
 def _prepare(kernel, inputs: dict, strict: bool, func) -> dict:
-    import inspect
-
     kt = kernel.kind
     p = kernel.params_si
     sig = _signature(func)
@@ -307,7 +288,7 @@ def _prepare(kernel, inputs: dict, strict: bool, func) -> dict:
         if name in _OPTIONS and name in sig:
             args[name] = value
             continue
-        name = canonical_input(kt.name, name)
+        name = kt.canonical_input(name)
         if name in args:
             raise InputError(f"input '{name}' given twice (under two spellings)", field=name)
         spec = kt.input(name)
@@ -332,7 +313,7 @@ def _prepare(kernel, inputs: dict, strict: bool, func) -> dict:
 
 
 def evaluate(kernel, strict: bool = False, **inputs):
-    """Evaluate ``kernel`` at ``inputs`` (SI floats/arrays or pint quantities), dispatching on its type.
+    """Evaluate ``kernel`` at ``inputs`` (SI floats/arrays or pint quantities) with its type's evaluator.
 
     single_particle → R [-] (:func:`single_particle_extent`: d_p, v_p (or v), rho_p, theta);
     jet → Ṙ_jet [1/s] (:func:`jet_rate`: u_jet, d_or, n_or, rho_p; ``form``);
@@ -342,16 +323,16 @@ def evaluate(kernel, strict: bool = False, **inputs):
 
     Outside the validity ranges: a :class:`KernelValidityWarning`, or InputError with ``strict=True``.
     """
-    func = _DISPATCH[kernel.type]
+    func = kernel.kind.evaluator
     args = _prepare(kernel, dict(inputs), strict, func)
     return func(kernel.params_si, **args)
 
 
 def threshold(kernel, strict: bool = False, **inputs):
     """The transition velocity of a kernel (v_p0, u_jet0 or u_cyc0, m/s) at ``inputs``."""
-    if kernel.type not in _THRESHOLD:
+    func = kernel.kind.threshold
+    if func is None:
         raise InputError(f"a {kernel.type} kernel has no transition velocity", field="type")
-    func = _THRESHOLD[kernel.type]
     args = _prepare(kernel, dict(inputs), strict, func)
     return func(kernel.params_si, **args)
 
@@ -369,7 +350,7 @@ def uncertainty(kernel, strict: bool = False, **inputs):
     value, stderr : float or array
         The unclipped kernel value and its standard error, in the units of :func:`evaluate`.
     """
-    func = _DISPATCH[kernel.type]
+    func = kernel.kind.evaluator
     args = _prepare(kernel, dict(inputs), strict, func)
     if "clip" in _signature(func):
         args["clip"] = False

@@ -13,7 +13,9 @@ per pass); u_cyc0 uses the exponent +1/3 (Eq 4-4 prints −1/3).
 from __future__ import annotations
 
 from labreduce import __version__
-from labreduce.kernels.format import KernelSet, from_entries, utc_now
+from labreduce.kernels.format import from_entries
+from labreduce.kernels.model import KernelSet, utc_now
+from labreduce.psd.debris import BETA_CYCLONE, C_BETA, THESIS_BETAS
 
 F_CLC = "F-CLC"
 E_CLC = "E-CLC"
@@ -23,6 +25,11 @@ REFERENCE = ("Particle Attrition in Circulating Fluidised Bed Systems, PhD thesi
 
 def _p(value, unit, source):
     return {"value": value, "unit": unit, "source": source}
+
+
+def _n(value, source):
+    """A dimensionless parameter (exponents, shape parameters, weights)."""
+    return _p(value, "dimensionless", source)
 
 
 def _entries(case: str) -> list[dict]:
@@ -35,7 +42,7 @@ def _entries(case: str) -> list[dict]:
     single = {
         "type": "single_particle", "name": "single_particle", "material": F_CLC, "equation": "Eq 3-14 / 4-46",
         "parameters": {"alpha_H_Kc2": alpha,
-                       "b_sp": _p(2.32e-5, "dimensionless", "Table 3-3; Table 6-4 (Table 6-2 misprints 2.32e5)"),
+                       "b_sp": _n(2.32e-5, "Table 3-3; Table 6-4 (Table 6-2 misprints 2.32e5)"),
                        "rho_p": rho},
         "validity": {"v_p": {"min": 2.0, "max": 26.0, "unit": "m/s"},
                      "d_p": {"min": 180.0, "max": 400.0, "unit": "um"},
@@ -47,7 +54,7 @@ def _entries(case: str) -> list[dict]:
         "type": "single_particle", "name": "single_particle:E-CLC", "material": E_CLC,
         "equation": "Eq 3-14 / 4-46",
         "parameters": {"alpha_H_Kc2": _p(1.05e-4, "m^2/J", "Table 3-4"),
-                       "b_sp": _p(1.30e-4, "dimensionless", "Table 3-4"),
+                       "b_sp": _n(1.30e-4, "Table 3-4"),
                        "rho_p": _p(3000.0, "kg/m^3", "Table 2-4")},
         "validity": {"v_p": {"min": 2.0, "max": 26.0, "unit": "m/s"},
                      "d_p": {"min": 125.0, "max": 250.0, "unit": "um"}},
@@ -58,8 +65,8 @@ def _entries(case: str) -> list[dict]:
         "parameters": {"alpha_H_Kc2": alpha,
                        "c_jet": _p(5.53e-7, "m^-0.7/s", f"{table} (Ch. 5 text 5.54e-7, Table 5-5 5.5e-7)"),
                        "b_jet": _p(1.10e-9, "1/s", "Table 6-4"),
-                       "x": _p(2.0, "dimensionless", f"{table}; Table 5-5"),
-                       "y": _p(1.7, "dimensionless", f"{table}; Table 5-5"),
+                       "x": _n(2.0, f"{table}; Table 5-5"),
+                       "y": _n(1.7, f"{table}; Table 5-5"),
                        "rho_p": rho,
                        "u_jet0": _p(13.5, "m/s", "Table 6-2; Table 5-5"),
                        "d_or_ref": _p(5.0, "mm", "derived: b_jet gives 13.52 m/s at 5 mm (ch5 spec §12)")},
@@ -90,11 +97,11 @@ def _entries(case: str) -> list[dict]:
         "type": "cyclone", "name": "cyclone", "material": F_CLC, "equation": "Eq 4-3 / 6-69",
         "parameters": {"alpha_H_Kc2": alpha,
                        "c_cyc": _p(1.67e-6, "kg*s/m^2", "Table 6-4"),
-                       "b_cyc": _p(4.95e-5, "dimensionless", "Table 6-4 (printed in s^-1; an extent per pass is "
+                       "b_cyc": _n(4.95e-5, "Table 6-4 (printed in s^-1; an extent per pass is "
                                    "dimensionless)"),
-                       "exp_u": _p(3.0, "dimensionless", "Eq 4-3 / 6-69; Table 4-2"),
-                       "exp_d": _p(-1.0, "dimensionless", "Eq 4-3 / 6-69; Table 4-2"),
-                       "exp_mu": _p(-0.2, "dimensionless", "Eq 4-3 / 6-69; Table 4-2")},
+                       "exp_u": _n(3.0, "Eq 4-3 / 6-69; Table 4-2"),
+                       "exp_d": _n(-1.0, "Eq 4-3 / 6-69; Table 4-2"),
+                       "exp_mu": _n(-0.2, "Eq 4-3 / 6-69; Table 4-2")},
         "validity": {"u_cyc_in": {"min": 12.0, "max": 24.0, "unit": "m/s"},
                      "d_p": {"min": 180.0, "max": 400.0, "unit": "um"},
                      "mu": {"min": 0.1, "max": 1.0, "unit": "dimensionless"}, **room},
@@ -102,12 +109,12 @@ def _entries(case: str) -> list[dict]:
         "notes": "Stairmand cyclone, narrow sieve cuts of F-CLC, 20 passes (Ch. 4, Sec. 7.1.2); u_cyc0 from Eq 4-4 "
                  "with exponent +1/3",
     }
-    betas = {"e_a1": _p(1.64, "dimensionless", "Table 6-1"), "e_b1": _p(49.83, "dimensionless", "Table 6-1"),
-             "e_a2": _p(3.07, "dimensionless", "Table 6-1"), "e_b2": _p(4.78, "dimensionless", "Table 6-1"),
-             "d_max": _p(80.0, "um", "Table 6-1; Sec. 6.2.5.3")}
+    # Table 6-1 values are those of the psd layer's debris PSD (one source)
+    betas = {**{k: _n(THESIS_BETAS[k], "Table 6-1") for k in ("e_a1", "e_b1", "e_a2", "e_b2")},
+             "d_max": _p(THESIS_BETAS["d_max_um"], "um", "Table 6-1; Sec. 6.2.5.3")}
     debris_bed = {
         "type": "debris_psd", "name": "debris_psd_bed", "material": F_CLC, "equation": "Eq 6-60 to 6-62",
-        "parameters": {**betas, "c_beta": _p(0.3, "dimensionless", "Eq 6-62 (beta 0.92 at X_jet 0.26)")},
+        "parameters": {**betas, "c_beta": _n(C_BETA, "Eq 6-62 (beta 0.92 at X_jet 0.26)")},
         "validity": {"d_p": {"min": 0.0, "max": 80.0, "unit": "um"}},
         "source": "thesis",
         "notes": "jet and bubbling-bed debris: filter fines at 55 m/s (EXP 1), laser diffraction, deconvolved into "
@@ -115,7 +122,7 @@ def _entries(case: str) -> list[dict]:
     }
     debris_cyc = {
         "type": "debris_psd", "name": "debris_psd_cyclone", "material": F_CLC, "equation": "Eq 6-60, 6-61",
-        "parameters": {**betas, "beta": _p(0.3, "dimensionless", "Sec. 6.2.7.3")},
+        "parameters": {**betas, "beta": _n(BETA_CYCLONE, "Sec. 6.2.7.3")},
         "validity": {"d_p": {"min": 0.0, "max": 80.0, "unit": "um"},
                      "d_mother": {"min": 180.0, "max": 400.0, "unit": "um"}},
         "source": "thesis",

@@ -1,9 +1,10 @@
 """Attrition inputs of the population balance model as one plain dataclass of SI floats.
 
-The PBM does not depend on the kernel-file machinery: everything it needs from the attrition correlations is
-:class:`AttritionKernels`, with the thesis defaults of Table 6-4 (FB/CFB runs) and Table 6-2 (validation run).
-:func:`from_kernel_set` converts a :mod:`labreduce.kernels` set (campaign kernels, ``--kernels FILE``) when that
-package is available.
+Everything the PBM needs from the attrition correlations is :class:`AttritionKernels`. Its values come from a
+kernel set through each kernel type's PBM binding (:class:`labreduce.kernels.spec.PBMBinding`, declared with the
+type in :mod:`labreduce.kernels.types`): :func:`from_kernel_set` for campaign kernels or ``--kernels FILE``, and the
+defaults are the thesis set itself (:func:`labreduce.kernels.thesis.thesis_kernels`: Table 6-4 for the FB/CFB
+runs, Table 6-2 for the validation run), so the thesis values are written once.
 
 Breakability multiplier χ (Tables 6-5/6-6): both αH/K_c² and b_sp are multiplied by it (thesis text), so that
 d_min (Eq 6-23) is unchanged; labreduce multiplies the jet and cyclone intercepts b_jet, b_cyc by χ too, so the
@@ -12,9 +13,66 @@ transition velocities u_jet,0 and u_cyc,0 are unchanged as well (docs/decisions.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace, asdict
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Mapping
 
 from labreduce.core.errors import InputError
+from labreduce.kernels import thesis as thesis_set
+from labreduce.kernels.types import TYPES
+
+#: Bentham et al. (2004) critical jet impact velocity v = a u_jet^b (Eq 6-24): not a kernel of the set
+BENTHAM_VCRIT = {"jet_vcrit_a": 0.0719, "jet_vcrit_b": 0.84}
+THESIS_CASES = {"table6-4": "simulation", "table6-2": "validation"}
+
+
+def _params_and_validity(k) -> tuple[str | None, dict, dict]:
+    """Type, SI parameters and validity of a :class:`~labreduce.kernels.model.Kernel` or a kernel entry dict."""
+    ktype = getattr(k, "type", None) or (k.get("type") if isinstance(k, dict) else None)
+    p = getattr(k, "params_si", None)
+    if p is None and isinstance(k, dict):
+        p = {n: v["value"] for n, v in k.get("parameters", {}).items()}
+    val = getattr(k, "validity", None)
+    if val is None and isinstance(k, dict):
+        val = k.get("validity", {})
+    return ktype, p, val or {}
+
+
+def _chosen(ks, material: str | None) -> list:
+    """One kernel per type (``KernelSet.pick``), or every kernel of the first source for a type whose kernels are
+    several roles (``PBMBinding.keep_all``: bed and cyclone debris PSDs)."""
+    chosen = []
+    for t in dict.fromkeys(k.type for k in ks.kernels):
+        if t in TYPES and TYPES[t].pbm.keep_all:
+            for src in ("fit", "thesis", "simulation"):
+                found = ks.select(t, material, src)
+                if found:
+                    chosen += found
+                    break
+        else:
+            k = ks.pick(t, material)
+            if k is not None:
+                chosen.append(k)
+    return chosen
+
+
+def bound_constants(items, base: Mapping[str, float]) -> tuple[dict, dict]:
+    """The PBM constants the kernels ``items`` set (through their types' bindings) and their validity per type."""
+    chosen: dict = {}
+    validity: dict = {}
+    for k in items:
+        ktype, p, val = _params_and_validity(k)
+        validity[ktype] = val
+        if ktype in TYPES:
+            TYPES[ktype].pbm.constants(p, chosen, base)
+    return chosen, validity
+
+
+def _thesis_constants(case: str) -> dict:
+    ks = thesis_set.thesis_kernels(case)
+    return {**BENTHAM_VCRIT, **{n: float(v) for n, v in bound_constants(_chosen(ks, None), {})[0].items()}}
+
+
+_TABLE_6_4 = _thesis_constants("simulation")
 
 
 @dataclass(frozen=True)
@@ -48,27 +106,27 @@ class AttritionKernels:
         Weight of beta 1 in the cyclone debris PSD (§6.2.7.3; 0.3).
     """
 
-    alpha_H_Kc2: float = 2.69e-5
-    b_sp: float = 2.32e-5
-    c_jet: float = 5.53e-7
-    b_jet: float = 1.10e-9
-    x_jet: float = 2.0
-    y_jet: float = 1.7
-    c_bb: float = 1.25e-3
-    c_cyc: float = 1.67e-6
-    b_cyc: float = 4.95e-5
-    exp_u_cyc: float = 3.0
-    exp_d_cyc: float = -1.0
-    exp_mu_cyc: float = -0.2
-    jet_vcrit_a: float = 0.0719
-    jet_vcrit_b: float = 0.84
-    ea1: float = 1.64
-    eb1: float = 49.83
-    ea2: float = 3.07
-    eb2: float = 4.78
-    d_max_debris: float = 80e-6
-    c_beta: float = 0.3
-    beta_cyc: float = 0.3
+    alpha_H_Kc2: float = _TABLE_6_4["alpha_H_Kc2"]
+    b_sp: float = _TABLE_6_4["b_sp"]
+    c_jet: float = _TABLE_6_4["c_jet"]
+    b_jet: float = _TABLE_6_4["b_jet"]
+    x_jet: float = _TABLE_6_4["x_jet"]
+    y_jet: float = _TABLE_6_4["y_jet"]
+    c_bb: float = _TABLE_6_4["c_bb"]
+    c_cyc: float = _TABLE_6_4["c_cyc"]
+    b_cyc: float = _TABLE_6_4["b_cyc"]
+    exp_u_cyc: float = _TABLE_6_4["exp_u_cyc"]
+    exp_d_cyc: float = _TABLE_6_4["exp_d_cyc"]
+    exp_mu_cyc: float = _TABLE_6_4["exp_mu_cyc"]
+    jet_vcrit_a: float = _TABLE_6_4["jet_vcrit_a"]
+    jet_vcrit_b: float = _TABLE_6_4["jet_vcrit_b"]
+    ea1: float = _TABLE_6_4["ea1"]
+    eb1: float = _TABLE_6_4["eb1"]
+    ea2: float = _TABLE_6_4["ea2"]
+    eb2: float = _TABLE_6_4["eb2"]
+    d_max_debris: float = _TABLE_6_4["d_max_debris"]
+    c_beta: float = _TABLE_6_4["c_beta"]
+    beta_cyc: float = _TABLE_6_4["beta_cyc"]
 
     def scaled(self, breakability: float) -> "AttritionKernels":
         """Kernels of a material χ times as breakable (Tables 6-5/6-6): αH/K_c², b_sp, b_jet, b_cyc × χ."""
@@ -84,11 +142,9 @@ class AttritionKernels:
 
 def thesis_kernels(which: str = "table6-4") -> AttritionKernels:
     """The thesis kernel constants: ``"table6-4"`` (FB/CFB runs) or ``"table6-2"`` (validation, C_bb 4.85e-4)."""
-    if which == "table6-4":
-        return AttritionKernels()
-    if which == "table6-2":
-        return AttritionKernels(c_bb=4.85e-4)
-    raise ValueError(f"unknown thesis kernel set '{which}'")
+    if which not in THESIS_CASES:
+        raise ValueError(f"unknown thesis kernel set '{which}'")
+    return AttritionKernels(**_thesis_constants(THESIS_CASES[which]))
 
 
 def kernels_from_mapping(base: AttritionKernels, mapping: dict, field_prefix: str = "kernels") -> AttritionKernels:
@@ -126,56 +182,6 @@ def from_kernel_set(ks, base: AttritionKernels | None = None, strict: bool = Fal
     as in the file) so the caller can check operating conditions.
     """
     base = base or AttritionKernels()
-    kw: dict = {}
-    validity: dict = {}
-    items = getattr(ks, "kernels", ks)
-    if hasattr(ks, "pick"):
-        chosen = []
-        for t in dict.fromkeys(k.type for k in items):
-            if t == "debris_psd":  # bed and cyclone debris PSDs are two roles of one type: keep both
-                for src in ("fit", "thesis", "simulation"):
-                    found = ks.select(t, material, src)
-                    if found:
-                        chosen += found
-                        break
-            else:
-                k = ks.pick(t, material)
-                if k is not None:
-                    chosen.append(k)
-        items = chosen
-    for k in items:
-        ktype = getattr(k, "type", None) or (k.get("type") if isinstance(k, dict) else None)
-        p = getattr(k, "params_si", None)
-        if p is None and isinstance(k, dict):
-            p = {n: v["value"] for n, v in k.get("parameters", {}).items()}
-        val = getattr(k, "validity", None)
-        if val is None and isinstance(k, dict):
-            val = k.get("validity", {})
-        validity[ktype] = val or {}
-        if ktype == "single_particle":
-            kw.update(alpha_H_Kc2=p.get("alpha_H_Kc2", base.alpha_H_Kc2), b_sp=p.get("b_sp", base.b_sp))
-        elif ktype == "jet":
-            if "alpha_H_Kc2" in p:
-                kw.setdefault("alpha_H_Kc2", p["alpha_H_Kc2"])
-            kw.update({n2: p[n1] for n1, n2 in (("c_jet", "c_jet"), ("b_jet", "b_jet"), ("x", "x_jet"),
-                                                ("y", "y_jet")) if n1 in p})
-        elif ktype == "bubbling_bed":
-            if "c_bb" in p:
-                kw["c_bb"] = p["c_bb"]
-            elif "R_bb" in p and "u_sup_ref" in p and "u_mf_ref" in p:
-                # a measured rate: c_bb = R_bb / (alpha_H_Kc2 (u_sup_ref - u_mf_ref)), Eq 6-54
-                a = p.get("alpha_H_Kc2", kw.get("alpha_H_Kc2", base.alpha_H_Kc2))
-                kw["c_bb"] = p["R_bb"] / (a * (p["u_sup_ref"] - p["u_mf_ref"]))
-            if "alpha_H_Kc2" in p:
-                kw.setdefault("alpha_H_Kc2", p["alpha_H_Kc2"])
-        elif ktype == "cyclone":
-            kw.update({n2: p[n1] for n1, n2 in (("c_cyc", "c_cyc"), ("b_cyc", "b_cyc"), ("exp_u", "exp_u_cyc"),
-                                                ("exp_d", "exp_d_cyc"), ("exp_mu", "exp_mu_cyc")) if n1 in p})
-        elif ktype == "debris_psd":
-            for n1, n2 in (("e_a1", "ea1"), ("e_b1", "eb1"), ("e_a2", "ea2"), ("e_b2", "eb2"),
-                           ("d_max", "d_max_debris"), ("c_beta", "c_beta")):
-                if n1 in p:
-                    kw[n2] = p[n1]
-            if "beta" in p:  # a fixed mixture weight is the cyclone debris PSD (section 6.2.7.3)
-                kw["beta_cyc"] = p["beta"]
+    items = _chosen(ks, material) if hasattr(ks, "pick") else getattr(ks, "kernels", ks)
+    kw, validity = bound_constants(items, asdict(base))
     return replace(base, **{k: float(v) for k, v in kw.items()}), validity
