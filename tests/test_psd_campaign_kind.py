@@ -8,7 +8,7 @@ from conftest import RAW, run_cli
 
 @pytest.fixture(scope="module")
 def result():
-    from labreduce.kinds.psd.kind import reduce
+    from labreduce.kinds.psd import reduce
 
     return reduce(RAW / "psd")
 

@@ -7,85 +7,50 @@
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
+from labreduce.cli.main import emit
 from labreduce.core.errors import InputError
-
-
-def _read(path):
-    from labreduce.readers.psd import read_psd
-
-    return read_psd(Path(path))
-
-
-def _interp(args, data) -> str:
-    from labreduce.psd.stats import native_interpolation
-
-    return native_interpolation(data.meta.get("format")) if args.interpolation == "auto" else args.interpolation
-
-
-def _volume(p):
-    from labreduce.psd.stats import convert_basis
-
-    return p if p.basis == "q3" else convert_basis(p, "q3")
-
-
-def _f(x):
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+from labreduce.core.io import save_figure
+from labreduce.fits.mixture import deconvolve
+from labreduce.fits.psd_models import MODELS, fit_model, fit_psd_models
+from labreduce.psd.debris import debris_kernel_entry
+from labreduce.psd.figures import curve_label, overlay_figure
+from labreduce.psd.replicates import replicate_table
+from labreduce.psd.samples import record_stats, volume_basis
+from labreduce.psd.stats import require_distribution
+from labreduce.readers.psd import read_psd
 
 
 def sample_stats(path, interpolation="auto", centre="geometric", flags: list | None = None) -> list[dict]:
     """The ``samples`` entries of ``psd stats --json`` for one file (the reader's flags are appended to
     ``flags`` as dicts with the file name)."""
-    from labreduce.psd import stats as S
-
-    data = _read(path)
+    data = read_psd(Path(path))
     if flags is not None:
         flags.extend({"file": str(path), **f.to_dict()} for f in data.flags)
-    interp = S.native_interpolation(data.meta.get("format")) if interpolation == "auto" else interpolation
-    out = []
-    dists = {p.record: p for p in data.distributions("q3" if (not data.table.empty and "q3" in
-                                                              set(data.table["basis"])) else None)}
-    for rec in data.records:
-        r = rec["record"]
-        base = {"file": str(path), "format": data.meta.get("format"), "name": rec.get("name", ""), "record": r}
-        p = dists.get(r)
-        if p is None:
-            base.update({"basis": None, "interpolation": None, "dv10_um": None, "dv50_um": None, "dv90_um": None,
-                         "d32_um": None, "d43_um": None, "span": None, "reported": rec.get("reported", {})})
-            out.append(base)
-            continue
-        v = _volume(p)
-        s = S.summary(v, interp, centre)
-        base.update({"basis": "q3", "source_basis": p.basis, "interpolation": interp, "centre": centre,
-                     "dv10_um": s["d10_um"], "dv50_um": s["d50_um"], "dv90_um": s["d90_um"],
-                     "d32_um": s["d32_um"], "d43_um": s["d43_um"], "span": s["span"],
-                     "d10_mean_um": s["d10_mean_um"], "uniformity": s["uniformity"], "modes_um": s["modes_um"],
-                     "vssa_m2_m3": s["vssa_m2_m3"], "mean_um": s["mean_um"], "sd_um": s["sd_um"],
-                     "skewness": _f(s["skewness"]), "kurtosis": _f(s["kurtosis"]),
-                     "folk_ward": {k[3:]: _f(s[k]) for k in s if k.startswith("fw_")},
-                     "size_range_um": [s["size_min_um"], s["size_max_um"]], "n_classes": s["n_classes"],
-                     "reported": rec.get("reported", {})})
-        out.append(base)
-    return out
+    return record_stats(data, str(path), interpolation, centre)
+
+
+def psd_figure(paths):
+    """Overlaid q3* and Q3 of every record of the files ``paths``."""
+    curves = []
+    for path in paths:
+        for p in read_psd(Path(path)).distributions():
+            v = volume_basis(p)
+            curves.append((curve_label(Path(path).name, v), v))
+    return overlay_figure(curves)
 
 
 def cmd_stats(args) -> int:
-    from labreduce.cli.main import emit
-
     samples, flags = [], []
     for f in args.files:
         samples.extend(sample_stats(f, args.interpolation, args.centre, flags))
     doc = {"samples": samples, "flags": flags}
     if args.replicates:
-        from labreduce.readers.psd import read_psd
-        from labreduce.psd.replicates import replicate_table
-
         ps = []
         for f in args.files:
             d = read_psd(Path(f))
-            ps.extend(_volume(p) for p in d.distributions())
+            ps.extend(volume_basis(p) for p in d.distributions())
         interp = args.interpolation if args.interpolation != "auto" else "linear"
         tab = replicate_table(ps, interpolation=interp, centre=args.centre)
         doc["replicates"] = tab.to_dict(orient="records")
@@ -111,23 +76,18 @@ def cmd_stats(args) -> int:
 
 
 def _pick(data, record):
-    from labreduce.psd.stats import require_distribution
-
     ds = require_distribution(data)
     if record is None:
-        return _volume(ds[0])
+        return volume_basis(ds[0])
     for p in ds:
         if p.record == record:
-            return _volume(p)
+            return volume_basis(p)
     raise InputError("no such record", file=data.meta.get("file"), field="record",
                      expected=f"one of {[p.record for p in ds][:20]}", got=record)
 
 
 def cmd_fit(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.fits.psd_models import MODELS, fit_model, fit_psd_models
-
-    data = _read(args.file)
+    data = read_psd(Path(args.file))
     p = _pick(data, args.record)
     q_range = (args.q_min, args.q_max)
     skipped: list = []
@@ -142,60 +102,18 @@ def cmd_fit(args) -> int:
 
 
 def cmd_deconvolve(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.fits.mixture import deconvolve
-
-    data = _read(args.file)
+    data = read_psd(Path(args.file))
     p = _pick(data, args.record)
     sel = deconvolve(p, args.kind, args.max_components, args.criterion, args.d_max, weighting=args.weighting)
     doc = {"file": str(args.file), "name": p.name, "record": p.record, **sel.to_dict()}
     if sel.best.kind == "beta" and sel.best.n_components == 2:
-        from labreduce.psd.debris import debris_kernel_entry
-
         doc["kernel"] = debris_kernel_entry(sel.best, material=args.material, notes=f"two-beta deconvolution of {Path(args.file).name} "
                                                             f"record {p.record} (labreduce psd deconvolve)")
     emit(args, doc, sel.report())
     return 0
 
 
-def psd_figure(paths):
-    """Overlaid q3* (volume density per ln x, left) and Q3 (cumulative undersize, right) of every record."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    n = 0
-    for path in paths:
-        data = _read(path)
-        for p in data.distributions():
-            v = _volume(p)
-            e = v.edges_um
-            lo = np.where(e[:-1] > 0, e[:-1], e[1] / 2)
-            label = f"{Path(path).name[:30]} #{v.record} {v.name}"[:60]
-            a1.step(np.append(lo, e[-1]), np.append(v.log_density(), 0) * 100, where="post", label=label)
-            a2.plot(np.append(lo[0], e[1:]), np.concatenate([[0], v.cumulative()]) * 100, label=label)
-            n += 1
-    if n == 0:
-        raise InputError("nothing to plot: no size distribution in the given files", expected="distributions")
-    for a in (a1, a2):
-        a.set_xscale("log")
-        a.set_xlabel("particle size x [µm]")
-        a.grid(True, which="both", alpha=0.3)
-    a1.set_ylabel("q3* = ΔQ3 / Δln x [%]")
-    a2.set_ylabel("Q3, cumulative undersize [%]")
-    a2.set_ylim(0, 100)
-    if n <= 12:
-        a2.legend(fontsize=7, loc="lower right")
-    return fig
-
-
 def cmd_plot(args) -> int:
-    from labreduce.cli.main import emit
-    from labreduce.core.io import save_figure
-
     fig = psd_figure(args.files)
     out = save_figure(fig, Path(args.output))
     emit(args, {"figure": str(out)}, f"wrote {out}")

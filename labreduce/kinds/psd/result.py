@@ -1,20 +1,15 @@
-"""Experiment kind ``psd``: every PSD export in a campaign's ``psd/`` folder, with statistics, model fits and, for
-debris PSDs (all mass below ``d_max``), the two-beta deconvolution of thesis Eq 6-60 as a ``debris_psd`` kernel."""
+"""The result of the psd kind: statistics per record, model fits, debris deconvolutions and their kernels."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from labreduce.core.errors import Flag, InputError
-from labreduce.kinds import ExperimentKind, register
+from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
+from labreduce.core.format import fmt_number as fn
 from labreduce.core.result import ReductionResult
-
-# relative residuals: laser-diffraction class fractions scatter in proportion to their size (docs/decisions.md)
-DEFAULTS = {"interpolation": "auto", "d_max_um": 80.0, "debris_mass_fraction": 0.99, "max_components": 3,
-            "mixture_weighting": "relative"}
+from labreduce.psd.figures import overlay_figure
 
 
 @dataclass
@@ -23,6 +18,7 @@ class PSDCampaignResult(ReductionResult):
     fits: list[dict] = field(default_factory=list)
     mixtures: list[dict] = field(default_factory=list)
     kernel_entries: list[dict] = field(default_factory=list)
+    curves: list = field(default_factory=list, repr=False)  # [(legend label, volume-basis PSD)] of every record
 
     def to_json(self) -> dict:
         return {"samples": self.samples, "fits": self.fits, "mixtures": self.mixtures,
@@ -59,15 +55,10 @@ class PSDCampaignResult(ReductionResult):
     def figures(self) -> dict:
         cached = getattr(self, "_figure_cache", None)
         if cached is None:
-            from labreduce.cli.psd import psd_figure
-
-            cached = self._figure_cache = {"psd_overlay": psd_figure(self.files)} if self.files else {}
+            cached = self._figure_cache = {"psd_overlay": overlay_figure(self.curves)} if self.files else {}
         return dict(cached)
 
     def report_sections(self) -> list:
-        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
-        from labreduce.core.format import fmt_number as fn
-
         rows = [{"file": Path(s["file"]).name[:34], "record": s["record"], "Dv10 [µm]": fn(s.get("dv10_um")),
                  "Dv50 [µm]": fn(s.get("dv50_um")), "Dv90 [µm]": fn(s.get("dv90_um")),
                  "D[3,2] [µm]": fn(s.get("d32_um")), "D[4,3] [µm]": fn(s.get("d43_um")),
@@ -101,67 +92,3 @@ class PSDCampaignResult(ReductionResult):
 
     def kernels(self) -> list[dict]:
         return list(self.kernel_entries)
-
-
-def psd_files(folder: Path) -> list[Path]:
-    folder = Path(folder)
-    if folder.is_file():
-        return [folder]
-    return sorted(p for p in folder.rglob("*") if p.is_file() and not p.name.startswith((".", "~$"))
-                  and not p.name.lower().startswith("readme"))
-
-
-def reduce(path: Path, **settings) -> PSDCampaignResult:
-    """Read every PSD export under ``path`` and reduce it (statistics, model fits, debris deconvolution)."""
-    from labreduce.cli.psd import _volume, sample_stats
-    from labreduce.fits.mixture import deconvolve
-    from labreduce.fits.psd_models import MODELS, fit_psd_models
-    from labreduce.readers.psd import read_psd
-    from labreduce.psd.debris import debris_kernel_entry
-
-    st = {**DEFAULTS, **settings}
-    files = psd_files(path)
-    if not files:
-        raise InputError("no PSD export found", file=path, expected="instrument exports or sieve tables")
-    samples, fits, mixtures, kernels, flags = [], [], [], [], []
-    raw_flags: list[dict] = []
-    for f in files:
-        samples.extend(sample_stats(f, st["interpolation"], flags=raw_flags))
-        data = read_psd(f)
-        for p in data.distributions():
-            v = _volume(p)
-            skipped: list = []
-            try:
-                ranked = fit_psd_models(v, MODELS, (0.0, 1.0), "cumulative", skipped)
-            except InputError as e:
-                flags.append(Flag("fit_failed", f"{f.name} #{v.record}", e.message))
-                ranked = []
-            for rank, fit in enumerate(ranked, start=1):
-                fits.append({"file": str(f), "record": v.record, "model": fit.model, "rank": rank,
-                             "aic": fit.aic, "r2": fit.r2,
-                             **{f"{k}": float(val) for k, val in fit.params.items()},
-                             **{f"{k}_se": float(val) for k, val in fit.stderr.items()}})
-            below = float(np.sum(v.fractions[v.edges_um[1:] <= st["d_max_um"] * (1 + 1e-9)]))
-            if below >= st["debris_mass_fraction"]:
-                sel = deconvolve(v, "beta", int(st["max_components"]), "bic", st["d_max_um"],
-                                 weighting=st["mixture_weighting"])
-                best = sel.best
-                mixtures.append({"file": str(f), "record": v.record, "n_components": best.n_components,
-                                 "d_max_um": st["d_max_um"], "bic": best.bic,
-                                 "components": [{"weight": c.weight, "params": dict(c.params)}
-                                                for c in best.components]})
-                if best.n_components == 2:
-                    kernels.append(debris_kernel_entry(best, material=st.get("material", "F-CLC"),
-                                                       notes=f"two-beta deconvolution of {f.name} record {v.record}"))
-    for rf in raw_flags:
-        flags.append(Flag(rf.get("kind", "reader"), f"{Path(rf['file']).name}: {rf.get('where', '')}",
-                          rf.get("message", ""), level=rf.get("level", "warning")))
-    return PSDCampaignResult(kind="psd", files=files, flags=flags, settings=st, samples=samples, fits=fits,
-                             mixtures=mixtures, kernel_entries=kernels)
-
-
-register(ExperimentKind(
-    name="psd", title="Particle size distributions (laser diffraction, sieving, image analysis)", reduce=reduce,
-    order=40, help="Read every PSD export in a folder (format sniffed from the content): ISO 9276 statistics, "
-                   "GGS/RR/log-normal fits ranked by AIC, and the two-beta deconvolution of debris PSDs.",
-    extra={"path_help": "a PSD export (any supported instrument) or a folder of them", "settings": lambda: set(DEFAULTS)}))

@@ -1,0 +1,66 @@
+"""Per-record statistics of a read PSD file: the ``samples`` of ``labreduce psd stats --json`` and of the psd kind.
+
+:func:`record_stats` takes what a reader returned (:class:`~labreduce.psd.distribution.PSDData`: records,
+distributions, format, flags) and gives one dict per record: volume-basis percentiles Dv10/Dv50/Dv90 by the
+instrument family's own interpolation (:data:`labreduce.psd.stats.NATIVE_INTERPOLATION`), the moment means D[3,2],
+D[4,3] (ISO 9276-2 Eq. 7), span, modes, Folk & Ward, and the statistics the file itself reports.
+"""
+from __future__ import annotations
+
+import math
+
+from labreduce.psd import stats as S
+from labreduce.psd.distribution import PSD
+
+STATISTICS_ONLY = {"basis": None, "interpolation": None, "dv10_um": None, "dv50_um": None, "dv90_um": None,
+                   "d32_um": None, "d43_um": None, "span": None}
+
+
+def volume_basis(p: PSD) -> PSD:
+    """The distribution on the volume (q3) basis (ISO 9276-1 basis conversion when it is on another)."""
+    return p if p.basis == "q3" else S.convert_basis(p, "q3")
+
+
+def _finite(x):
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+def resolve_interpolation(data, interpolation: str) -> str:
+    """``"auto"``: the instrument family's own percentile convention; else ``interpolation`` itself."""
+    return S.native_interpolation(data.meta.get("format")) if interpolation == "auto" else interpolation
+
+
+def _volume_stats(v: PSD, interp: str, centre: str) -> dict:
+    s = S.summary(v, interp, centre)
+    return {"basis": "q3", "interpolation": interp, "centre": centre,
+            "dv10_um": s["d10_um"], "dv50_um": s["d50_um"], "dv90_um": s["d90_um"],
+            "d32_um": s["d32_um"], "d43_um": s["d43_um"], "span": s["span"],
+            "d10_mean_um": s["d10_mean_um"], "uniformity": s["uniformity"], "modes_um": s["modes_um"],
+            "vssa_m2_m3": s["vssa_m2_m3"], "mean_um": s["mean_um"], "sd_um": s["sd_um"],
+            "skewness": _finite(s["skewness"]), "kurtosis": _finite(s["kurtosis"]),
+            "folk_ward": {k[3:]: _finite(s[k]) for k in s if k.startswith("fw_")},
+            "size_range_um": [s["size_min_um"], s["size_max_um"]], "n_classes": s["n_classes"]}
+
+
+def record_stats(data, file: str, interpolation: str = "auto", centre: str = "geometric") -> list[dict]:
+    """One statistics dict per record of the read file ``data`` (named ``file`` in the output); sizes in µm.
+
+    A record with a distribution gets volume-basis statistics (its ``source_basis`` says what the file gave);
+    a record with reported statistics only gets ``None`` for them and its ``reported`` values.
+    """
+    interp = resolve_interpolation(data, interpolation)
+    out = []
+    volume = not data.table.empty and "q3" in set(data.table["basis"])
+    dists = {p.record: p for p in data.distributions("q3" if volume else None)}
+    for rec in data.records:
+        r = rec["record"]
+        base = {"file": file, "format": data.meta.get("format"), "name": rec.get("name", ""), "record": r}
+        p = dists.get(r)
+        if p is None:
+            base.update({**STATISTICS_ONLY, "reported": rec.get("reported", {})})
+        else:
+            st = _volume_stats(volume_basis(p), interp, centre)
+            base.update({"basis": st.pop("basis"), "source_basis": p.basis, **st,
+                         "reported": rec.get("reported", {})})
+        out.append(base)
+    return out
