@@ -33,12 +33,19 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
+from labreduce.fits.powerlaw import fit_power_law_loglinear
+from labreduce.kernels.thesis import thesis_kernels
+from labreduce.kinds.dem.result import DEMSimulation
+from labreduce.kinds.dem.schema import (aggregate_contacts, aggregate_particles, read_coupling, region_index,
+                                        regions_from_exports)
 from labreduce.readers import dem as P
+
+_SINGLE_PARTICLE = thesis_kernels()["single_particle"].params_si  # washed F-CLC, Table 3-3
 
 #: Washed F-CLC constants used by the thesis's CFD-DEM post-processing.
 THESIS_MATERIAL = {
-    "breakability": 2.69e-5,  # α H/K_c² [m²/J], Table 3-3
-    "b_sp": 2.32e-5,  # [-], Table 3-3
+    "breakability": _SINGLE_PARTICLE["alpha_H_Kc2"],  # α H/K_c² [m²/J], Table 3-3
+    "b_sp": _SINGLE_PARTICLE["b_sp"],  # [-], Table 3-3
     "hardness": 5.2e9,  # H [Pa], thesis l.1490, Table 2-5
     "alpha_wear": 5.38e10,  # α_wear [1/m³], thesis l.1490 (calibrated at 20 m/s, μ 0.1, 355-400 µm)
 }
@@ -325,133 +332,6 @@ class CollisionAccumulator:
         self.hist_a += np.bincount(key * self.nab + ab, minlength=nk * self.nab).reshape(self.hist_a.shape)
 
 
-def _region_index(c: pd.DataFrame, regions: P.RegionSet, file) -> np.ndarray:
-    if "region" in c:
-        return regions.index_of_names(c["region"], file, c["_row"].to_numpy())
-    return regions.assign(c["x"].to_numpy(), c["y"].to_numpy(), c["z"].to_numpy())
-
-
-def _particle_speed(c: pd.DataFrame):
-    if "speed" in c:
-        return np.abs(c["speed"].to_numpy())
-    if all(k in c for k in ("vx", "vy", "vz")):
-        return np.sqrt(c["vx"].to_numpy() ** 2 + c["vy"].to_numpy() ** 2 + c["vz"].to_numpy() ** 2)
-    return None
-
-
-def aggregate_particles(files, meta, regions, settings) -> pd.DataFrame:
-    """Per (time, region): particle count, Σ speed and (``wall_contact = "geometry"``) the particles whose
-    centre lies within one particle size of the wall (the thesis's N_p,w, §4.3.7). Region −1 = outside. Streamed."""
-    parts = []
-    geometric = settings.wall_contact == "geometry"
-    if geometric and regions.wall_radius is None:
-        raise InputError("wall_contact = geometry needs the wall profile", file=regions.file, field="wall_radius",
-                         expected="wall_radius = [[z, r], ...] in the regions file")
-    for f in files:
-        for c in P.iter_stream(f, "particles", meta, settings.chunksize,
-                               need_position=regions.file is not None or geometric):
-            r = _region_index(c, regions, f)
-            w = c["n_particles"].to_numpy() if "n_particles" in c else np.ones(len(c))
-            sp = _particle_speed(c)
-            df = pd.DataFrame({"time": c["time"].to_numpy(), "region": r, "n": w,
-                               "sum_speed": (sp * w) if sp is not None else np.nan,
-                               "n_speed": w if sp is not None else 0.0})
-            if geometric:
-                if "n_particles" in c or not all(k in c for k in ("x", "y", "z")):
-                    raise InputError("wall_contact = geometry needs one row per particle with its position", file=f,
-                                     row=1, column="x", expected="x, y, z columns")
-                d = c["diameter"].to_numpy() if "diameter" in c else np.full(len(c), meta.particle_diameter or np.nan)
-                if np.isnan(d).any():
-                    raise InputError("wall_contact = geometry needs the particle size", file=f, row=1,
-                                     column="diameter", expected="a diameter column or particle_diameter")
-                gap = regions.wall_gap(c["x"].to_numpy(), c["y"].to_numpy(), c["z"].to_numpy())
-                df["n_wall_geom"] = (gap <= d) * w
-            parts.append(df.groupby(["time", "region"], sort=False).sum(min_count=1).reset_index())
-    if not parts:
-        return pd.DataFrame(columns=["time", "region", "n", "sum_speed", "n_speed"])
-    return pd.concat(parts).groupby(["time", "region"]).sum(min_count=1).reset_index()
-
-
-def aggregate_contacts(files, meta, regions, settings) -> pd.DataFrame:
-    """Per (time, region): wall contacts, distinct particles in wall contact, Σ F_n, Σ sliding speed."""
-    parts = []
-    for f in files:
-        for c in P.iter_stream(f, "contacts", meta, settings.chunksize, need_position=regions.file is not None):
-            if "type" in c or "id2" in c:
-                c = c[P.collision_is_pw(c, f)]
-                if not len(c):
-                    continue
-            r = _region_index(c, regions, f)
-            pid = c["id"] if "id" in c else (c["id1"] if "id1" in c else None)
-            df = pd.DataFrame({"time": c["time"].to_numpy(), "region": r, "fn": np.abs(c["fn"].to_numpy()),
-                               "vt": np.abs(c["vt"].to_numpy()) if "vt" in c else np.nan})
-            if pid is not None:
-                df["pid"] = pid.to_numpy(dtype=object)
-            g = df.groupby(["time", "region"], sort=False)
-            agg = pd.DataFrame({"n_contacts": g.size(), "sum_fn": g["fn"].sum(),
-                                "sum_vt": g["vt"].sum(min_count=1), "n_vt": g["vt"].count()})
-            agg["n_wall"] = g["pid"].nunique() if pid is not None else agg["n_contacts"]
-            parts.append(agg.reset_index())
-    if not parts:
-        return pd.DataFrame(columns=["time", "region", "n_contacts", "sum_fn", "sum_vt", "n_vt", "n_wall"])
-    return pd.concat(parts).groupby(["time", "region"]).sum(min_count=1).reset_index()
-
-
-def read_coupling(files, meta, settings) -> pd.DataFrame | None:
-    if not files:
-        return None
-    parts = []
-    for f in files:
-        for c in P.iter_stream(f, "coupling", meta, settings.chunksize):
-            if "force" in c:
-                F = np.abs(c["force"].to_numpy())
-            else:
-                F = np.sqrt(c["vx"].to_numpy() ** 2 + c["vy"].to_numpy() ** 2 + c["vz"].to_numpy() ** 2)
-            parts.append(pd.DataFrame({"time": c["time"].to_numpy(), "force": F}))
-    return pd.concat(parts, ignore_index=True).groupby("time", as_index=False)["force"].sum()
-
-
-# ------------------------------------------------------------------------------------------------ results
-
-@dataclass
-class DEMSimulation:
-    """Regional attrition of one CFD-DEM run (one cyclone pass)."""
-
-    meta: P.SimulationMeta
-    region_names: list[str]
-    window: tuple[float, float]
-    window_method: str
-    feed_rate: float
-    feed_rate_source: str
-    regional: pd.DataFrame
-    R: float
-    R_sum: float
-    R_chip: float
-    R_wear: float
-    contributions: dict
-    histograms: pd.DataFrame
-    series: pd.DataFrame
-    counts: dict
-    material: dict
-    files: list[Path] = field(default_factory=list)
-    flags: list[Flag] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return self.meta.name
-
-    def to_json(self) -> dict:
-        m = self.meta
-        return {"name": m.name, "gas_velocity_m_s": m.gas_velocity, "solids_loading": m.solids_loading,
-                "particle_diameter_m": m.particle_diameter, "particle_density_kg_m3": m.particle_density,
-                "feed_rate_1_s": self.feed_rate, "feed_rate_source": self.feed_rate_source,
-                "window_s": list(self.window), "window_method": self.window_method,
-                "R": self.R, "R_sum": self.R_sum, "R_chip": self.R_chip, "R_wear": self.R_wear,
-                "contributions": self.contributions, "counts": self.counts, "material": self.material,
-                "regions": self.regional.to_dict(orient="records"),
-                "files": [str(f) for f in self.files]}
-
-
 def _window_for(meta, settings, psamp: pd.DataFrame, coupling, flags) -> tuple[tuple[float, float], str, dict]:
     """The observation window and how it was chosen (given in settings, in simulation.toml, or detected)."""
     info = {}
@@ -490,55 +370,29 @@ def _window_for(meta, settings, psamp: pd.DataFrame, coupling, flags) -> tuple[t
     return (t_ss, t_end), method, info
 
 
-def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSettings) -> DEMSimulation:
-    """Reduce one simulation folder (``simulation.toml`` + collisions/contacts/particles/coupling exports)."""
-    folder = Path(folder)
-    meta = P.load_simulation_meta(folder)
-    files = P.stream_files(folder)
-    flags: list[Flag] = []
-    if not files["collisions"]:
-        raise InputError("no collisions export in the simulation folder", file=folder,
-                         expected="collisions*.csv or collisions*.dump")
+def _material(meta, settings: DEMSettings) -> dict:
+    """The material constants: the thesis's, then simulation.toml's [material], then the ``material`` setting."""
     material = dict(THESIS_MATERIAL)
     material.update(meta.material)
     material.update(settings.material or {})
-    rho_p = meta.particle_density
+    return material
 
-    if regions is None:
-        # regions from the labels in the exports; first pass over the (small) label column is the stream itself
-        labels = []
-        for f in files["collisions"] + files["contacts"] + files["particles"]:
-            for c in P.iter_stream(f, "collisions" if f in files["collisions"] else
-                                   ("contacts" if f in files["contacts"] else "particles"), meta, settings.chunksize):
-                if "region" not in c:
-                    raise InputError("no region column and no regions file", file=f, row=1, column="region",
-                                     expected="a region column, or --regions FILE")
-                labels.extend(u for u in pd.unique(c["region"].dropna()) if u not in labels)
-        regions = P.regions_from_labels(sorted(labels, key=lambda s: (len(s), s)))
-    K = len(regions.regions)
 
-    psamp = aggregate_particles(files["particles"], meta, regions, settings)
-    coupling = read_coupling(files["coupling"], meta, settings)
-    window, wmethod, winfo = _window_for(meta, settings, psamp, coupling, flags)
-    a, b = window
-    T = b - a
-
+def _feed_rate(meta, rho_p: float, folder: Path) -> tuple[float, str]:
+    """Ṅ_p,in [1/s] and where it came from: simulation.toml, else μ ρ_g u A / m_p (Eq 4-2)."""
     if meta.feed_rate is not None:
-        feed, feed_src = meta.feed_rate, "simulation.toml feed_rate"
-    elif None not in (meta.gas_velocity, meta.solids_loading, meta.particle_diameter):
+        return meta.feed_rate, "simulation.toml feed_rate"
+    if None not in (meta.gas_velocity, meta.solids_loading, meta.particle_diameter):
         feed = particle_feed_rate(meta.gas_velocity, meta.solids_loading, meta.particle_diameter, rho_p,
                                   meta.gas_density, meta.inlet_area)
-        feed_src = "μ ρ_g u A / m_p (Eq 4-2)"
-    else:
-        raise InputError("the particle feed rate Ṅ_p,in is unknown", file=meta.file or folder, field="feed_rate",
-                         expected="feed_rate (1/s), or gas_velocity, solids_loading and particle_diameter")
+        return feed, "μ ρ_g u A / m_p (Eq 4-2)"
+    raise InputError("the particle feed rate Ṅ_p,in is unknown", file=meta.file or folder, field="feed_rate",
+                     expected="feed_rate (1/s), or gas_velocity, solids_loading and particle_diameter")
 
-    acc = CollisionAccumulator(K, window, settings, material, rho_p, meta.particle_diameter)
-    for f in files["collisions"]:
-        for c in P.iter_stream(f, "collisions", meta, settings.chunksize, need_position=regions.file is not None):
-            acc.update(c, _region_index(c, regions, f), P.collision_is_pw(c, f), f)
 
-    # ---- collisional terms (Eqs 4-45..4-51)
+def _collisional_terms(acc: CollisionAccumulator, T: float, feed: float, material: dict, rho_p: float,
+                       settings: DEMSettings) -> dict:
+    """Per (region, type) means above threshold and the chipping terms of Eq 4-47 (Eqs 4-45 to 4-51)."""
     with np.errstate(invalid="ignore", divide="ignore"):
         v2 = acc.sum_v2 / acc.n_above
         theta = acc.sum_theta / acc.n_above
@@ -551,60 +405,79 @@ def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSe
         term = np.nan_to_num(R_single * Ncp * eta)  # R N_col/p η per type, Eq 4-47 without the factor 2
     else:
         term = acc.sum_Rchip / (T * feed)  # Σ_collisions R_chip / (Δt Ṅ_p,in)
-    term_pw, term_pp = term[:, PW], 2.0 * term[:, PP]
+    return {"v2": v2, "theta": theta, "Ncp": Ncp, "eta": eta, "R_single": R_single,
+            "term_pw": term[:, PW], "term_pp": 2.0 * term[:, PP]}
 
-    # ---- wear terms (Eqs 4-52..4-55) on the particle sample grid inside the window
-    csamp = aggregate_contacts(files["contacts"], meta, regions, settings)
-    grid = np.sort(psamp["time"].unique()) if not psamp.empty else np.array([])
-    grid = grid[(grid >= a) & (grid <= b)]
-    n_grid = len(grid)
+
+def _wear_inputs(ps: pd.DataFrame, cs: pd.DataFrame, contacts: bool, n_grid: int, wall_contact: str) -> dict:
+    """Mean particle number N_p, wall particles N_p,w, wall normal force F^n and particle speed v_p of one region
+    over the sample grid (inputs of Eqs 4-52 to 4-55)."""
+    Np = ps["n"].sum() / n_grid if n_grid else np.nan
+    if wall_contact == "geometry":
+        Npw = ps["n_wall_geom"].sum() / n_grid if n_grid else np.nan
+    else:
+        Npw = cs["n_wall"].sum() / n_grid if n_grid and contacts else np.nan
+    Fn = cs["sum_fn"].sum() / cs["n_wall"].sum() if contacts and cs["n_wall"].sum() > 0 else np.nan
+    if ps["n_speed"].sum() > 0:
+        vp, vsrc = ps["sum_speed"].sum() / ps["n_speed"].sum(), "particles"
+    elif contacts and cs["n_vt"].sum() > 0:
+        vp, vsrc = cs["sum_vt"].sum() / cs["n_vt"].sum(), "contact sliding velocity"
+    else:
+        vp, vsrc = np.nan, ""
+    return {"Np": Np, "Npw": Npw, "Fn": Fn, "vp": vp, "vsrc": vsrc}
+
+
+def _region_row(k: int, acc: CollisionAccumulator, T: float, c: dict, w: dict, feed: float, material: dict,
+                name: str, mech: tuple) -> dict:
+    """One row of the regional breakdown: collision counts and terms (Eq 4-47) and wear (Eqs 4-52 to 4-55)."""
+    v2, theta, Ncp, eta = c["v2"], c["theta"], c["Ncp"], c["eta"]
+    Np = w["Np"]
+    y = wall_fraction(w["Npw"], Np) if Np and Np > 0 else np.nan
+    tau = residence_time(Np, feed)
+    ds = sliding_distance(tau, w["vp"])
+    Rw = wear_extent(w["Fn"], ds, y, material["hardness"], material["alpha_wear"])
+    Rchip_k = float(c["term_pw"][k] + c["term_pp"][k])
+    Rw_k = float(Rw) if np.isfinite(Rw) else 0.0
+    R_k = (Rchip_k if "chipping" in mech else 0.0) + (Rw_k if "wear" in mech else 0.0)
+    return {
+        "region": name, "mechanisms": "+".join(mech),
+        "n_col_pw": int(acc.n[k, PW]), "n_col_pp": int(acc.n[k, PP]),
+        "n_above_pw": int(acc.n_above[k, PW]), "n_above_pp": int(acc.n_above[k, PP]),
+        "freq_pw_1_s": float(acc.n[k, PW] / T), "freq_pp_1_s": float(acc.n[k, PP] / T),
+        "N_col_p_pw": float(Ncp[k, PW]), "N_col_p_pp": float(Ncp[k, PP]),
+        "eta_pw": float(eta[k, PW]), "eta_pp": float(eta[k, PP]),
+        "v2_above_pw_m2_s2": float(v2[k, PW]), "v2_above_pp_m2_s2": float(v2[k, PP]),
+        "theta_above_pw_deg": float(np.degrees(theta[k, PW])),
+        "theta_above_pp_deg": float(np.degrees(theta[k, PP])),
+        "v2sin_pw_m2_s2": float(v2[k, PW] * np.sin(theta[k, PW])),
+        "v2sin_pp_m2_s2": float(v2[k, PP] * np.sin(theta[k, PP])),
+        "R_chip_single_pw": float(c["R_single"][k, PW]), "R_chip_single_pp": float(c["R_single"][k, PP]),
+        "R_chip_pw": float(c["term_pw"][k]), "R_chip_pp": float(c["term_pp"][k]), "R_chip": Rchip_k,
+        "N_p": float(Np), "N_p_w": float(w["Npw"]), "y": float(y), "F_n_N": float(w["Fn"]),
+        "v_p_m_s": float(w["vp"]), "v_p_source": w["vsrc"], "tau_s": float(tau), "delta_s_m": float(ds),
+        "R_wear": Rw_k, "wear_defined": bool(np.isfinite(Rw)), "R_k": R_k,
+    }
+
+
+def _regional_table(acc, regions, T, c, psamp, csamp, grid, feed, material, settings) -> pd.DataFrame:
+    """The regional breakdown, one row per region and a last one for collisions outside every region."""
+    K = len(regions.regions)
     rows = []
     for k in range(K + 1):
         ridx = k if k < K else -1
         ps = psamp[(psamp["region"] == ridx) & psamp["time"].isin(grid)]
         cs = csamp[(csamp["region"] == ridx) & csamp["time"].isin(grid)] if not csamp.empty else csamp
-        Np = ps["n"].sum() / n_grid if n_grid else np.nan
-        if settings.wall_contact == "geometry":
-            Npw = ps["n_wall_geom"].sum() / n_grid if n_grid else np.nan
-        else:
-            Npw = cs["n_wall"].sum() / n_grid if n_grid and not csamp.empty else np.nan
-        Fn = cs["sum_fn"].sum() / cs["n_wall"].sum() if not csamp.empty and cs["n_wall"].sum() > 0 else np.nan
-        if ps["n_speed"].sum() > 0:
-            vp, vsrc = ps["sum_speed"].sum() / ps["n_speed"].sum(), "particles"
-        elif not csamp.empty and cs["n_vt"].sum() > 0:
-            vp, vsrc = cs["sum_vt"].sum() / cs["n_vt"].sum(), "contact sliding velocity"
-        else:
-            vp, vsrc = np.nan, ""
-        y = wall_fraction(Npw, Np) if Np and Np > 0 else np.nan
-        tau = residence_time(Np, feed)
-        ds = sliding_distance(tau, vp)
-        Rw = wear_extent(Fn, ds, y, material["hardness"], material["alpha_wear"])
+        w = _wear_inputs(ps, cs, not csamp.empty, len(grid), settings.wall_contact)
         name = regions.regions[k].name if k < K else "(outside)"
         mech = regions.regions[k].mechanisms if k < K else ()
-        Rchip_k = float(term_pw[k] + term_pp[k])
-        Rw_k = float(Rw) if np.isfinite(Rw) else 0.0
-        R_k = (Rchip_k if "chipping" in mech else 0.0) + (Rw_k if "wear" in mech else 0.0)
-        rows.append({
-            "region": name, "mechanisms": "+".join(mech),
-            "n_col_pw": int(acc.n[k, PW]), "n_col_pp": int(acc.n[k, PP]),
-            "n_above_pw": int(acc.n_above[k, PW]), "n_above_pp": int(acc.n_above[k, PP]),
-            "freq_pw_1_s": float(acc.n[k, PW] / T), "freq_pp_1_s": float(acc.n[k, PP] / T),
-            "N_col_p_pw": float(Ncp[k, PW]), "N_col_p_pp": float(Ncp[k, PP]),
-            "eta_pw": float(eta[k, PW]), "eta_pp": float(eta[k, PP]),
-            "v2_above_pw_m2_s2": float(v2[k, PW]), "v2_above_pp_m2_s2": float(v2[k, PP]),
-            "theta_above_pw_deg": float(np.degrees(theta[k, PW])),
-            "theta_above_pp_deg": float(np.degrees(theta[k, PP])),
-            "v2sin_pw_m2_s2": float(v2[k, PW] * np.sin(theta[k, PW])),
-            "v2sin_pp_m2_s2": float(v2[k, PP] * np.sin(theta[k, PP])),
-            "R_chip_single_pw": float(R_single[k, PW]), "R_chip_single_pp": float(R_single[k, PP]),
-            "R_chip_pw": float(term_pw[k]), "R_chip_pp": float(term_pp[k]), "R_chip": Rchip_k,
-            "N_p": float(Np), "N_p_w": float(Npw), "y": float(y), "F_n_N": float(Fn), "v_p_m_s": float(vp),
-            "v_p_source": vsrc, "tau_s": float(tau), "delta_s_m": float(ds), "R_wear": Rw_k,
-            "wear_defined": bool(np.isfinite(Rw)), "R_k": R_k,
-        })
-    regional = pd.DataFrame(rows)
-    inside = regional.iloc[:K]
-    R = overall_extent(inside["R_k"].to_numpy())
+        rows.append(_region_row(k, acc, T, c, w, feed, material, name, mech))
+    return pd.DataFrame(rows)
+
+
+def _overall(regional: pd.DataFrame, regions) -> dict:
+    """R (Eq 4-44) over the mechanisms each region has, Σ R_k, R of chipping and of wear alone, and the shares
+    of P-W, P-P chipping and wear."""
+    inside = regional.iloc[:len(regions.regions)]
     chip_on = np.array(["chipping" in r.mechanisms for r in regions.regions])
     wear_on = np.array(["wear" in r.mechanisms for r in regions.regions])
     pw_sum = float(inside["R_chip_pw"].to_numpy()[chip_on].sum())
@@ -615,9 +488,15 @@ def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSe
                      "pw_share": pw_sum / tot if tot > 0 else np.nan,
                      "pp_share": pp_sum / tot if tot > 0 else np.nan,
                      "wear_share": wear_sum / tot if tot > 0 else np.nan}
-    R_chip = overall_extent(np.where(chip_on, inside["R_chip"].to_numpy(), 0.0))
-    R_wear = overall_extent(np.where(wear_on, inside["R_wear"].to_numpy(), 0.0))
+    return {"R": overall_extent(inside["R_k"].to_numpy()), "R_sum": float(inside["R_k"].sum()),
+            "R_chip": overall_extent(np.where(chip_on, inside["R_chip"].to_numpy(), 0.0)),
+            "R_wear": overall_extent(np.where(wear_on, inside["R_wear"].to_numpy(), 0.0)),
+            "contributions": contributions}
 
+
+def _simulation_flags(meta, acc, regional: pd.DataFrame, regions, has_contacts: bool) -> list[Flag]:
+    K = len(regions.regions)
+    flags = []
     n_out = int(regional.iloc[K]["n_col_pw"] + regional.iloc[K]["n_col_pp"])
     if n_out:
         flags.append(Flag("outside_regions", meta.name, f"{n_out} collision(s) in the window lie outside every "
@@ -626,14 +505,18 @@ def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSe
         flags.append(Flag("pp_mirrored", meta.name, f"{acc.n_mirrored} mirrored particle-particle row(s) (j, i) "
                           "dropped: one P-P collision is one event, the factor 2 of Eq 4-47 counts both partners",
                           level="info"))
-    if not files["contacts"]:
+    if not has_contacts:
         flags.append(Flag("no_contacts", meta.name, "no contacts export: wear (Eqs 4-52..4-55) not evaluated"))
     for k, r in enumerate(regions.regions):
-        if "wear" in r.mechanisms and not regional.iloc[k]["wear_defined"] and files["contacts"]:
+        if "wear" in r.mechanisms and not regional.iloc[k]["wear_defined"] and has_contacts:
             flags.append(Flag("wear_undefined", f"{meta.name} region {r.name}", "wear not defined (no particles, "
                               "wall contacts or velocity in the window); counted as 0"))
+    return flags
 
-    # histograms, long format
+
+def _histogram_table(acc: CollisionAccumulator, regions, settings: DEMSettings) -> pd.DataFrame:
+    """Impact velocity and angle histograms per region and type, long format (empty bins left out)."""
+    K = len(regions.regions)
     vedges = np.arange(acc.nvb + 1) * settings.v_bin
     aedges = np.arange(acc.nab + 1) * settings.angle_bin_deg
     hrows = []
@@ -652,20 +535,62 @@ def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSe
                     hrows.append({"region": name, "type": TYPE_NAMES[ty], "quantity": "impact_angle_deg",
                                   "lo": float(aedges[i]), "hi": float(aedges[i + 1]),
                                   "count": int(acc.hist_a[k, ty, i])})
-    hist = pd.DataFrame(hrows, columns=["region", "type", "quantity", "lo", "hi", "count"])
+    return pd.DataFrame(hrows, columns=["region", "type", "quantity", "lo", "hi", "count"])
+
+
+def _series(psamp: pd.DataFrame, coupling) -> pd.DataFrame:
+    """Particle number (and coupling force) against time: the record the steady state is judged on."""
     series = psamp.groupby("time", as_index=False)["n"].sum().rename(columns={"n": "n_particles"}) \
         if not psamp.empty else pd.DataFrame(columns=["time", "n_particles"])
     if coupling is not None:
         series = series.merge(coupling.rename(columns={"force": "coupling_force_N"}), on="time", how="outer")
+    return series
+
+
+def reduce_simulation(folder: Path, regions: P.RegionSet | None, settings: DEMSettings) -> DEMSimulation:
+    """Reduce one simulation folder (``simulation.toml`` + collisions/contacts/particles/coupling exports)."""
+    folder = Path(folder)
+    meta = P.load_simulation_meta(folder)
+    files = P.stream_files(folder)
+    flags: list[Flag] = []
+    if not files["collisions"]:
+        raise InputError("no collisions export in the simulation folder", file=folder,
+                         expected="collisions*.csv or collisions*.dump")
+    material = _material(meta, settings)
+    rho_p = meta.particle_density
+    if regions is None:
+        regions = regions_from_exports(files, meta, settings.chunksize)
+    K = len(regions.regions)
+
+    psamp = aggregate_particles(files["particles"], meta, regions, settings)
+    coupling = read_coupling(files["coupling"], meta, settings)
+    window, wmethod, winfo = _window_for(meta, settings, psamp, coupling, flags)
+    a, b = window
+    T = b - a
+    feed, feed_src = _feed_rate(meta, rho_p, folder)
+
+    acc = CollisionAccumulator(K, window, settings, material, rho_p, meta.particle_diameter)
+    for f in files["collisions"]:
+        for c in P.iter_stream(f, "collisions", meta, settings.chunksize, need_position=regions.file is not None):
+            acc.update(c, region_index(c, regions, f), P.collision_is_pw(c, f), f)
+    terms = _collisional_terms(acc, T, feed, material, rho_p, settings)
+
+    # wear terms (Eqs 4-52..4-55) on the particle sample grid inside the window
+    csamp = aggregate_contacts(files["contacts"], meta, regions, settings)
+    grid = np.sort(psamp["time"].unique()) if not psamp.empty else np.array([])
+    grid = grid[(grid >= a) & (grid <= b)]
+    regional = _regional_table(acc, regions, T, terms, psamp, csamp, grid, feed, material, settings)
+    overall = _overall(regional, regions)
+    flags += _simulation_flags(meta, acc, regional, regions, bool(files["contacts"]))
+
     counts = {"collisions_read": acc.n_read, "collisions_outside_window": acc.n_outside_window,
               "collisions_in_window": int(acc.n.sum()), "pp_mirrored_dropped": acc.n_mirrored,
-              "particle_samples_in_window": n_grid, **{k: v for k, v in winfo.items()}}
+              "particle_samples_in_window": len(grid), **{k: v for k, v in winfo.items()}}
     used = [p for lst in files.values() for p in lst] + ([Path(meta.file)] if meta.file else [])
     return DEMSimulation(meta=meta, region_names=regions.names, window=window, window_method=wmethod,
-                         feed_rate=float(feed), feed_rate_source=feed_src, regional=regional, R=R,
-                         R_sum=float(inside["R_k"].sum()), R_chip=R_chip, R_wear=R_wear,
-                         contributions=contributions, histograms=hist, series=series, counts=counts,
-                         material=material, files=used, flags=flags)
+                         feed_rate=float(feed), feed_rate_source=feed_src, regional=regional, **overall,
+                         histograms=_histogram_table(acc, regions, settings), series=_series(psamp, coupling),
+                         counts=counts, material=material, files=used, flags=flags)
 
 
 # ------------------------------------------------------------------------------------------------ across runs
@@ -678,8 +603,6 @@ def fit_across(sims: list[DEMSimulation], quantity: str = "R"):
 
     Variables that take one value only are left out (noted). Returns ``(fit or None, note)``.
     """
-    from labreduce.fits.powerlaw import fit_power_law_loglinear
-
     y = np.array([getattr(s, quantity) for s in sims], float)
     xs, notes = {}, []
     for key, attr in FIT_VARIABLES.items():
@@ -702,3 +625,4 @@ def fit_across(sims: list[DEMSimulation], quantity: str = "R"):
         return None, e.message
     fit.notes.extend(notes)
     return fit, "; ".join(notes)
+

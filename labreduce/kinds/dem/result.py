@@ -1,10 +1,5 @@
-"""Experiment kind ``dem``: cyclone attrition from CFD-DEM collision and contact exports (thesis §4.3.7).
-
-``labreduce reduce dem PATH --regions FILE [--json]``. PATH is one simulation folder (``simulation.toml`` and
-``collisions*``, ``contacts*``, ``particles*``, ``coupling*`` exports) or a folder of such folders (several
-simulations: then the power law across gas velocity, loading and size is fitted, as Table 4-4). The regions file
-(TOML) is ``--regions``, else ``PATH/regions.toml``, else the ``region`` column of the exports.
-"""
+"""Results of the dem kind: :class:`DEMSimulation` (one CFD-DEM run) and :class:`DEMResult` (one or several
+runs with the power law across them), which owns its tables, figures, report sections, kernels and JSON."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -13,18 +8,63 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.core.errors import InputError
-from labreduce.kinds import ExperimentKind, register
-from labreduce.readers import dem as P
-from labreduce.kinds.dem import reduction as D
+from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
+from labreduce.core.errors import Flag
 from labreduce.core.result import ReductionResult
+from labreduce.kernels.thesis import thesis_kernels
+from labreduce.kinds.dem.figures import (figure_collision_parameters, figure_distributions, figure_power_law,
+                                         figure_regional_extent)
+from labreduce.physics.cyclone import cyclone_extent
+from labreduce.readers import dem as P
+
+#: c_cyc of the experimental cyclone correlation (Table 6-4), for the comparison of Fig 4-47
+THESIS_C_CYC = thesis_kernels()["cyclone"].params_si["c_cyc"]
+
+
+@dataclass
+class DEMSimulation:
+    """Regional attrition of one CFD-DEM run (one cyclone pass)."""
+
+    meta: P.SimulationMeta
+    region_names: list[str]
+    window: tuple[float, float]
+    window_method: str
+    feed_rate: float
+    feed_rate_source: str
+    regional: pd.DataFrame
+    R: float
+    R_sum: float
+    R_chip: float
+    R_wear: float
+    contributions: dict
+    histograms: pd.DataFrame
+    series: pd.DataFrame
+    counts: dict
+    material: dict
+    files: list[Path] = field(default_factory=list)
+    flags: list[Flag] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.meta.name
+
+    def to_json(self) -> dict:
+        m = self.meta
+        return {"name": m.name, "gas_velocity_m_s": m.gas_velocity, "solids_loading": m.solids_loading,
+                "particle_diameter_m": m.particle_diameter, "particle_density_kg_m3": m.particle_density,
+                "feed_rate_1_s": self.feed_rate, "feed_rate_source": self.feed_rate_source,
+                "window_s": list(self.window), "window_method": self.window_method,
+                "R": self.R, "R_sum": self.R_sum, "R_chip": self.R_chip, "R_wear": self.R_wear,
+                "contributions": self.contributions, "counts": self.counts, "material": self.material,
+                "regions": self.regional.to_dict(orient="records"),
+                "files": [str(f) for f in self.files]}
 
 
 @dataclass
 class DEMResult(ReductionResult):
     """Regional CFD-DEM attrition of one or several simulations, with the power law across them."""
 
-    simulations: list = field(default_factory=list)  # list[D.DEMSimulation]
+    simulations: list = field(default_factory=list)  # list[DEMSimulation]
     fits: dict = field(default_factory=dict)  # quantity -> PowerLawFit | None
     fit_notes: dict = field(default_factory=dict)
     regions_file: str | None = None
@@ -136,8 +176,6 @@ class DEMResult(ReductionResult):
         return figs
 
     def report_sections(self) -> list:
-        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
-
         figs = self.figures()
         method = Section("CFD-DEM attrition: method", [
             Paragraph("Every collision of the observation window is assigned to a region; the single-particle "
@@ -211,222 +249,8 @@ class DEMResult(ReductionResult):
 def _experimental_R(s) -> float:
     """The experimental cyclone correlation at the simulation's conditions, for comparison (Fig 4-47): Eq 4-3
     as printed (no intercept) with c_cyc = 1.67e-6 kg s/m² (Table 6-4) and the run's αH/K_c²."""
-    from labreduce.physics.cyclone import cyclone_extent
-
     m = s.meta
     if None in (m.gas_velocity, m.particle_diameter, m.solids_loading) or not m.solids_loading:
         return float("nan")
     return float(cyclone_extent(m.gas_velocity, m.particle_diameter, m.solids_loading,
-                                s.material["breakability"], 1.67e-6))
-
-
-# ------------------------------------------------------------------------------------------------ figures
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def figure_regional_extent(res: DEMResult):
-    """Grouped bars: R_k per region, one bar per simulation, stacked P-W / P-P / wear (log axis)."""
-    plt = _plt()
-    sims = res.simulations
-    names = sims[0].region_names
-    fig, ax = plt.subplots(figsize=(7.5, 4.0))
-    n = len(sims)
-    w = 0.8 / max(n, 1)
-    x = np.arange(len(names))
-    colours = {"pw": "#1f77b4", "pp": "#ff7f0e", "wear": "#2ca02c"}
-    for i, s in enumerate(sims):
-        reg = s.regional.iloc[:len(names)]
-        on_c = np.array(["chipping" in m for m in reg["mechanisms"]])
-        on_w = np.array(["wear" in m for m in reg["mechanisms"]])
-        parts = {"pw": np.where(on_c, reg["R_chip_pw"], 0.0), "pp": np.where(on_c, reg["R_chip_pp"], 0.0),
-                 "wear": np.where(on_w, reg["R_wear"], 0.0)}
-        bottom = np.zeros(len(names))
-        for key, vals in parts.items():
-            ax.bar(x - 0.4 + w * (i + 0.5), vals, w * 0.95, bottom=bottom, color=colours[key],
-                   edgecolor="black", linewidth=0.3, label={"pw": "P-W chipping", "pp": "P-P chipping",
-                                                            "wear": "wear"}[key] if i == 0 else None)
-            bottom = bottom + vals
-        for j, tot in enumerate(bottom):
-            if tot > 0 and n > 1:
-                ax.text(x[j] - 0.4 + w * (i + 0.5), tot, s.name, rotation=90, fontsize=5, ha="center", va="bottom")
-    ax.set_xticks(x, [f"Region {r}" for r in names], fontsize=8)
-    ax.set_ylabel("R_k [-]")
-    pos = np.concatenate([s.regional.iloc[:len(names)]["R_k"].to_numpy(float) for s in sims])
-    pos = pos[np.isfinite(pos) & (pos > 0)]
-    ax.set_yscale("log")
-    if len(pos):
-        ax.set_ylim(pos.min() / 3, pos.max() * 6)
-    ax.legend(fontsize=7, loc="upper right")
-    ax.set_title("Regional extent of attrition per pass", fontsize=9)
-    fig.tight_layout()
-    return fig
-
-
-def figure_collision_parameters(res: DEMResult):
-    """Figure 4-35 style: v² sin θ, N_col/p and η_col per region (chipping regions), P-W and P-P bars."""
-    plt = _plt()
-    sims = res.simulations
-    fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.2))
-    quantities = [("v2sin", "v_p² sin θ [m²/s²]"), ("N_col_p", "N_col/p [-]"), ("eta", "η_col [-]")]
-    names = sims[0].region_names
-    chip = [i for i, r in enumerate(names) if "chipping" in sims[0].regional.iloc[i]["mechanisms"]] or \
-        list(range(len(names)))
-    labels = [f"{s.name}" for s in sims]
-    x = np.arange(len(sims))
-    w = 0.8 / (2 * len(chip))
-    for ax, (q, lab) in zip(axes, quantities):
-        j = 0
-        for ri in chip:
-            for ty, col in (("pw", "#1f77b4"), ("pp", "#ff7f0e")):
-                col_name = f"{q}_{ty}_m2_s2" if q == "v2sin" else f"{q}_{ty}"
-                vals = [float(np.nan_to_num(s.regional.iloc[ri][col_name])) for s in sims]
-                ax.bar(x - 0.4 + w * (j + 0.5), vals, w * 0.95, color=col, alpha=1.0 - 0.5 * (j // 2) / len(chip),
-                       edgecolor="black", linewidth=0.3, label=f"R{names[ri]} {ty.upper()}")
-                j += 1
-        ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=6)
-        ax.set_ylabel(lab, fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=6)
-    fig.suptitle("Collisional parameters in the impact regions", fontsize=9)
-    fig.tight_layout()
-    return fig
-
-
-def figure_distributions(res: DEMResult):
-    """Impact velocity and angle distributions per impact region (chipping regions) and type, pooled over
-    simulations, as fractions of the collisions in the window."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.2))
-    h = pd.concat([s.histograms for s in res.simulations], ignore_index=True)
-    reg0 = res.simulations[0].regional
-    chip = [r for r, m in zip(reg0["region"], reg0["mechanisms"]) if "chipping" in m] or \
-        [r for r in reg0["region"] if r != "(outside)"]
-    for ax, q, lab in ((axes[0], "impact_velocity_m_s", "impact velocity v_p [m/s]"),
-                       (axes[1], "impact_angle_deg", "impact angle θ [°]")):
-        sub = h[(h["quantity"] == q) & h["region"].isin(chip)]
-        if sub.empty:
-            continue
-        width = float((sub["hi"] - sub["lo"]).replace(np.inf, np.nan).min())
-        top = float(sub["lo"].max()) + width
-        edges = np.arange(0.0, top + width / 2, width)
-        for (reg, ty), g in sub.groupby(["region", "type"], sort=True):
-            counts = np.zeros(len(edges) - 1)
-            idx = np.minimum(np.round(g["lo"].to_numpy() / width).astype(int), len(counts) - 1)
-            np.add.at(counts, idx, g["count"].to_numpy())
-            ax.stairs(counts / counts.sum(), edges, label=f"region {reg} {ty.upper()}", linewidth=1.0)
-        ax.set_xlabel(lab, fontsize=8)
-        ax.set_ylabel("fraction of collisions [-]", fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=6)
-    fig.tight_layout()
-    return fig
-
-
-def figure_power_law(res: DEMResult):
-    plt = _plt()
-    f = res.fits["R"]
-    ov = res.overall_table()
-    xs = {"u_gas": ov["u_gas_m_s"].to_numpy(float), "mu": ov["solids_loading"].to_numpy(float),
-          "d_p": ov["d_p_um"].to_numpy(float) * 1e-6}
-    pred = f.predict(**{k: xs[k] for k in f.exponents})
-    fig, ax = plt.subplots(figsize=(4.5, 4.0))
-    ax.loglog(pred, ov["R"], "o")
-    lo, hi = min(pred.min(), ov["R"].min()) * 0.8, max(pred.max(), ov["R"].max()) * 1.25
-    ax.plot([lo, hi], [lo, hi], "k--", linewidth=0.8)
-    for p, r, n in zip(pred, ov["R"], ov["simulation"]):
-        ax.annotate(n, (p, r), fontsize=5)
-    ax.set_xlabel("R predicted by A·" + " ".join(f"{k}^{v:.2f}" for k, v in f.exponents.items()) + " [-]",
-                  fontsize=8)
-    ax.set_ylabel("R (CFD-DEM, Eq 4-44) [-]", fontsize=8)
-    fig.tight_layout()
-    return fig
-
-
-# ------------------------------------------------------------------------------------------------ reduce
-
-def simulation_folders(path: Path) -> list[Path]:
-    """``path`` itself when it holds exports, else its sub-folders that do (sorted)."""
-    path = Path(path)
-    if not path.is_dir():
-        raise InputError("not a folder", file=path, expected="a simulation folder or a folder of simulations")
-    if any(P.stream_files(path).values()):
-        return [path]
-    subs = [p for p in sorted(path.iterdir()) if p.is_dir() and P.stream_files(p)["collisions"]]
-    if not subs:
-        raise InputError("no simulation found (no collisions export here or in a sub-folder)", file=path,
-                         expected="simulation folders with collisions*.csv / *.dump")
-    return subs
-
-
-def reduce(path: Path, regions: str | Path | None = None, **settings) -> DEMResult:
-    """Reduce one CFD-DEM simulation folder or a folder of them."""
-    path = Path(path)
-    st = D.DEMSettings.from_dict(settings)
-    folders = simulation_folders(path)
-    rfile = Path(regions) if regions else None
-    if rfile is None:
-        for cand in (path / "regions.toml", path.parent / "regions.toml"):
-            if cand.is_file():
-                rfile = cand
-                break
-    rset = P.load_regions(rfile) if rfile else None
-    sims = [D.reduce_simulation(f, rset, st) for f in folders]
-    if len({tuple(s.region_names) for s in sims}) > 1:
-        raise InputError("simulations use different regions", file=path, expected="the same region labels in "
-                         "every simulation (or one regions file)")
-    res = DEMResult(kind="dem", simulations=sims, regions_file=str(rfile) if rfile else None,
-                    settings={k: v for k, v in settings.items()} | {"averaging": st.averaging,
-                                                                    "intercept": st.intercept})
-    res.files = ([rfile] if rfile else []) + [p for s in sims for p in s.files]
-    res.flags = [fl for s in sims for fl in s.flags]
-    if len(sims) > 2:
-        for q in ("R", "R_chip", "R_wear"):
-            res.fits[q], res.fit_notes[q] = D.fit_across(sims, q)
-    return res
-
-
-def _add_arguments(p):
-    p.add_argument("--regions", metavar="FILE", help="regions file (TOML); default PATH/regions.toml, else the "
-                   "region column of the exports")
-    p.add_argument("--window", nargs=2, type=float, metavar=("START", "END"),
-                   help="observation window in s (default: simulation.toml [window], else detected steady state)")
-    p.add_argument("--averaging", choices=("region", "collision"),
-                   help="Eq 4-47 with region means (thesis, default) or summed per collision")
-    p.add_argument("--wall-contact", choices=("contacts", "geometry"),
-                   help="N_p,w from the particle-wall contacts (default) or, as the thesis, particles within one "
-                        "size of the wall (needs wall_radius in the regions file)")
-    p.add_argument("--chunk-rows", type=int, metavar="N", help="rows per streamed chunk (default 500000)")
-
-
-def _settings_from_args(args) -> dict:
-    s = {}
-    if getattr(args, "regions", None):
-        s["regions"] = args.regions
-    if getattr(args, "window", None):
-        s["window"] = tuple(args.window)
-    if getattr(args, "averaging", None):
-        s["averaging"] = args.averaging
-    if getattr(args, "wall_contact", None):
-        s["wall_contact"] = args.wall_contact
-    if getattr(args, "chunk_rows", None):
-        s["chunksize"] = args.chunk_rows
-    return s
-
-
-register(ExperimentKind(
-    name="dem", title="CFD-DEM cyclone attrition (collision and contact exports)", reduce=reduce, schema=None,
-    folder="dem", order=25, add_arguments=_add_arguments, settings_from_args=_settings_from_args,
-    help="Post-process EDEM / LIGGGHTS collision, contact and particle exports of a cyclone simulation: per region "
-         "collision frequency, collisions per particle (Eq 4-49), impact velocity and angle distributions, "
-         "collision efficiency (Eq 4-51), chipping (Eqs 4-45..4-47) and Archard wear (Eqs 4-52..4-55) extents, "
-         "the overall extent R = 1 - prod(1 - R_k) (Eq 4-44), and the power law across simulations (Table 4-4).",
-    extra={"settings": lambda: set(D.DEMSettings.__dataclass_fields__) | {"window_start", "window_end"},
-           "path_help": "one simulation folder (simulation.toml with collisions*, contacts*, particles* exports as "
-                        "EDEM CSV or LIGGGHTS dumps) or a folder of them"}))
+                                s.material["breakability"], THESIS_C_CYC))
