@@ -180,16 +180,10 @@ def cmd_eval(args) -> int:
     return EXIT_OK
 
 
-def register(sub) -> None:
-    p = sub.add_parser("kernels", help="export, show, check and evaluate attrition kernel files",
-                       description="Kernel files: the fitted attrition kernels with units, uncertainty, validity "
-                                   "and provenance (format: docs/kernels.md).")
-    ks = p.add_subparsers(dest="kernels_command", metavar="ACTION")
-    ks.required = True
-
-    e = ks.add_parser("export", help="write the kernels of a campaign (or of the thesis) to a file",
-                      description="Reduce CAMPAIGN_DIR and write every fitted kernel with provenance, or write the "
-                                  "built-in thesis set with --thesis.")
+def _add_export(actions) -> None:
+    e = actions.add_parser("export", help="write the kernels of a campaign (or of the thesis) to a file",
+                           description="Reduce CAMPAIGN_DIR and write every fitted kernel with provenance, or write "
+                                       "the built-in thesis set with --thesis.")
     e.add_argument("campaign", nargs="?", metavar="CAMPAIGN_DIR", help="campaign folder (impact/, cyclone/, jet/ ...)")
     e.add_argument("--thesis", action="store_true", help="write the built-in thesis kernels (Tables 6-2/6-4)")
     e.add_argument("--case", choices=["simulation", "validation"], default="simulation",
@@ -201,27 +195,35 @@ def register(sub) -> None:
     e.add_argument("--json", action="store_true", help="print the result as JSON")
     e.set_defaults(func=cmd_export)
 
-    s = ks.add_parser("show", help="print a kernel file as a readable table",
-                      description="Print every kernel with its parameters (value, stderr, unit, SI value), "
-                                  "validity and provenance.")
-    s.add_argument("file", metavar="FILE")
-    s.add_argument("--json", action="store_true", help="print the kernels with SI parameter values as JSON")
-    s.set_defaults(func=cmd_show)
 
-    c = ks.add_parser("check", help="check a kernel file (schema, units, dimensions, ranges)",
-                      description="Check a kernel file; exit 2 when it has an error (with --strict, also a "
-                                  "warning).")
-    c.add_argument("file", metavar="FILE")
-    c.add_argument("--strict", action="store_true", help="warnings fail the check too")
-    c.add_argument("--json", action="store_true", help="print the problems as JSON")
-    c.set_defaults(func=cmd_check)
+#: the actions that read one kernel file: name, function, help, description, further arguments, --json help
+_FILE_ACTIONS = (
+    ("show", cmd_show, "print a kernel file as a readable table",
+     "Print every kernel with its parameters (value, stderr, unit, SI value), validity and provenance.",
+     (), "print the kernels with SI parameter values as JSON"),
+    ("check", cmd_check, "check a kernel file (schema, units, dimensions, ranges)",
+     "Check a kernel file; exit 2 when it has an error (with --strict, also a warning).",
+     (("--strict", {"action": "store_true", "help": "warnings fail the check too"}),),
+     "print the problems as JSON"),
+    ("eval", cmd_eval, "evaluate one kernel at given conditions",
+     "Evaluate KERNEL (a name, or a type when the file has one of it) at NAME=VALUE inputs; values are SI numbers "
+     "or 'number unit' strings.",
+     (("kernel", {"metavar": "KERNEL"}), ("inputs", {"nargs": "*", "metavar": "NAME=VALUE"}),
+      ("--strict", {"action": "store_true", "help": "outside the validity range is an error (exit 2)"})),
+     "print the result as JSON"),
+)
 
-    v = ks.add_parser("eval", help="evaluate one kernel at given conditions",
-                      description="Evaluate KERNEL (a name, or a type when the file has one of it) at NAME=VALUE "
-                                  "inputs; values are SI numbers or 'number unit' strings.")
-    v.add_argument("file", metavar="FILE")
-    v.add_argument("kernel", metavar="KERNEL")
-    v.add_argument("inputs", nargs="*", metavar="NAME=VALUE")
-    v.add_argument("--strict", action="store_true", help="outside the validity range is an error (exit 2)")
-    v.add_argument("--json", action="store_true", help="print the result as JSON")
-    v.set_defaults(func=cmd_eval)
+
+def register(sub) -> None:
+    p = sub.add_parser("kernels", help="export, show, check and evaluate attrition kernel files",
+                       description="Kernel files: the fitted attrition kernels with units, uncertainty, validity "
+                                   "and provenance (format: docs/kernels.md).")
+    actions = p.add_subparsers(dest="kernels_command", metavar="ACTION", required=True)
+    _add_export(actions)
+    for name, func, help_text, description, arguments, json_help in _FILE_ACTIONS:
+        a = actions.add_parser(name, help=help_text, description=description)
+        a.add_argument("file", metavar="FILE")
+        for flag, kw in arguments:
+            a.add_argument(flag, **kw)
+        a.add_argument("--json", action="store_true", help=json_help)
+        a.set_defaults(func=func)

@@ -120,14 +120,7 @@ def cmd_plot(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser("psd", help="PSD statistics, fits, deconvolution and plots of instrument exports",
-                              description="Read laser-diffraction, electrical-zone, image-analysis and sieve "
-                                          "files (format sniffed from the content) and compute ISO 9276 "
-                                          "statistics, model fits and mixture deconvolutions.")
-    sub = p.add_subparsers(dest="psd_command", metavar="SUBCOMMAND")
-    sub.required = True
-
+def _add_stats(sub) -> None:
     s = sub.add_parser("stats", help="statistics of every record of the files",
                        description="D10/D50/D90 (volume), D[3,2], D[4,3], span, modes, Folk & Ward ... per record, "
                                    "with the statistics the file itself reports under 'reported'.")
@@ -141,6 +134,8 @@ def register(subparsers) -> None:
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_stats)
 
+
+def _add_fit(sub) -> None:
     f = sub.add_parser("fit", help="fit GGS, Rosin-Rammler, log-normal to the cumulative curve",
                        description="Fit a model to the cumulative volume distribution; --model auto fits all "
                                    "three and ranks them by AIC.")
@@ -154,6 +149,8 @@ def register(subparsers) -> None:
     f.add_argument("--json", action="store_true", help="print JSON")
     f.set_defaults(func=cmd_fit)
 
+
+def _add_deconvolve(sub) -> None:
     d = sub.add_parser("deconvolve", help="mixture deconvolution (log-normal or beta components)",
                        description="Fit 1..K components and choose K by an information criterion.")
     d.add_argument("file", metavar="FILE")
@@ -168,8 +165,20 @@ def register(subparsers) -> None:
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=cmd_deconvolve)
 
+
+def _add_plot(sub) -> None:
     pl = sub.add_parser("plot", help="overlaid q3 and Q3 curves", description="Plot q3* and Q3 of all records.")
     pl.add_argument("files", nargs="+", metavar="FILE")
     pl.add_argument("-o", "--output", required=True, metavar="PNG")
     pl.add_argument("--json", action="store_true")
     pl.set_defaults(func=cmd_plot)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("psd", help="PSD statistics, fits, deconvolution and plots of instrument exports",
+                              description="Read laser-diffraction, electrical-zone, image-analysis and sieve "
+                                          "files (format sniffed from the content) and compute ISO 9276 "
+                                          "statistics, model fits and mixture deconvolutions.")
+    sub = p.add_subparsers(dest="psd_command", metavar="SUBCOMMAND", required=True)
+    for add in (_add_stats, _add_fit, _add_deconvolve, _add_plot):
+        add(sub)

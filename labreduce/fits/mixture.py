@@ -23,6 +23,7 @@ from scipy.special import betainc, ndtr
 from labreduce.core.errors import InputError
 from labreduce.fits.psd_models import ls_information
 from labreduce.psd.distribution import PSD, truncate
+from labreduce.psd.stats import modes, percentile
 
 KINDS = ("lognormal", "beta")
 
@@ -214,8 +215,6 @@ def _fit_once(kind, edges, y, K, start, d_max, fit_d_max, scale=1.0):
 
 def _starts(kind, psd: PSD, K, d_max):
     """Start values: component locations from the PSD's modes, then from quantiles; a few widths."""
-    from labreduce.psd.stats import modes, percentile
-
     locs = modes(psd, min_relative_height=0.01)[:K]
     quant = [percentile(psd, 100 * (k + 0.5) / K, "log") for k in range(K)]
     loc_sets = []

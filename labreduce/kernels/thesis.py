@@ -27,6 +27,11 @@ def _p(value, unit, source):
     return {"value": value, "unit": unit, "source": source}
 
 
+def _r(lo, hi, unit):
+    """A validity range."""
+    return {"min": lo, "max": hi, "unit": unit}
+
+
 def _n(value, source):
     """A dimensionless parameter (exponents, shape parameters, weights)."""
     return _p(value, "dimensionless", source)
@@ -38,15 +43,15 @@ def _entries(case: str) -> list[dict]:
     table = "Table 6-4" if case == "simulation" else "Table 6-2"
     alpha = _p(2.69e-5, "m^2/J", f"{table}; Table 3-3")
     rho = _p(3300.0, "kg/m^3", "Table 6-2; Table 2-4")
-    room = {"T": {"min": 15.0, "max": 30.0, "unit": "degC"}}
+    room = {"T": _r(15.0, 30.0, "degC")}
     single = {
         "type": "single_particle", "name": "single_particle", "material": F_CLC, "equation": "Eq 3-14 / 4-46",
         "parameters": {"alpha_H_Kc2": alpha,
                        "b_sp": _n(2.32e-5, "Table 3-3; Table 6-4 (Table 6-2 misprints 2.32e5)"),
                        "rho_p": rho},
-        "validity": {"v_p": {"min": 2.0, "max": 26.0, "unit": "m/s"},
-                     "d_p": {"min": 180.0, "max": 400.0, "unit": "um"},
-                     "theta": {"min": 30.0, "max": 90.0, "unit": "deg"}},
+        "validity": {"v_p": _r(2.0, 26.0, "m/s"),
+                     "d_p": _r(180.0, 400.0, "um"),
+                     "theta": _r(30.0, 90.0, "deg")},
         "source": "thesis",
         "notes": "washed F-CLC, SPIT normal and inclined impacts (Sec. 3.4); v_p0 of Table 3-3 from Eq 3-14",
     }
@@ -56,8 +61,8 @@ def _entries(case: str) -> list[dict]:
         "parameters": {"alpha_H_Kc2": _p(1.05e-4, "m^2/J", "Table 3-4"),
                        "b_sp": _n(1.30e-4, "Table 3-4"),
                        "rho_p": _p(3000.0, "kg/m^3", "Table 2-4")},
-        "validity": {"v_p": {"min": 2.0, "max": 26.0, "unit": "m/s"},
-                     "d_p": {"min": 125.0, "max": 250.0, "unit": "um"}},
+        "validity": {"v_p": _r(2.0, 26.0, "m/s"),
+                     "d_p": _r(125.0, 250.0, "um")},
         "source": "thesis", "notes": "washed E-CLC (Sec. 3.4.2); not used by the F-CLC PBM runs",
     }
     jet = {
@@ -70,9 +75,8 @@ def _entries(case: str) -> list[dict]:
                        "rho_p": rho,
                        "u_jet0": _p(13.5, "m/s", "Table 6-2; Table 5-5"),
                        "d_or_ref": _p(5.0, "mm", "derived: b_jet gives 13.52 m/s at 5 mm (ch5 spec §12)")},
-        "validity": {"u_jet": {"min": 30.0, "max": 55.0, "unit": "m/s"},
-                     "d_or": {"min": 3.0, "max": 5.0, "unit": "mm"},
-                     "n_or": {"min": 1.0, "max": 1.0, "unit": "dimensionless"}, **room},
+        "validity": {"u_jet": _r(30.0, 55.0, "m/s"), "d_or": _r(3.0, 5.0, "mm"),
+                     "n_or": _r(1.0, 1.0, "dimensionless"), **room},
         "source": "thesis",
         "notes": "EXP 1, full-PSD F-CLC batch, single jet (Sec. 5.4); the fitted line with intercept -b_jet, "
                  "zero below u_jet0 (Eq 6-43 as printed has no intercept: evaluate with form='gated')",
@@ -89,7 +93,7 @@ def _entries(case: str) -> list[dict]:
     bb = {
         "type": "bubbling_bed", "name": "bubbling_bed", "material": F_CLC, "equation": "Eq 6-54",
         "parameters": bb_params,
-        "validity": {"u_sup": {"min": 0.243, "max": 0.243, "unit": "m/s"}, **room},
+        "validity": {"u_sup": _r(0.243, 0.243, "m/s"), **room},
         "source": "thesis",
         "notes": "measured at one superficial velocity (0.243 m/s, porous base only, EXP 1); " + bb_notes,
     }
@@ -102,9 +106,8 @@ def _entries(case: str) -> list[dict]:
                        "exp_u": _n(3.0, "Eq 4-3 / 6-69; Table 4-2"),
                        "exp_d": _n(-1.0, "Eq 4-3 / 6-69; Table 4-2"),
                        "exp_mu": _n(-0.2, "Eq 4-3 / 6-69; Table 4-2")},
-        "validity": {"u_cyc_in": {"min": 12.0, "max": 24.0, "unit": "m/s"},
-                     "d_p": {"min": 180.0, "max": 400.0, "unit": "um"},
-                     "mu": {"min": 0.1, "max": 1.0, "unit": "dimensionless"}, **room},
+        "validity": {"u_cyc_in": _r(12.0, 24.0, "m/s"), "d_p": _r(180.0, 400.0, "um"),
+                     "mu": _r(0.1, 1.0, "dimensionless"), **room},
         "source": "thesis",
         "notes": "Stairmand cyclone, narrow sieve cuts of F-CLC, 20 passes (Ch. 4, Sec. 7.1.2); u_cyc0 from Eq 4-4 "
                  "with exponent +1/3",
@@ -115,7 +118,7 @@ def _entries(case: str) -> list[dict]:
     debris_bed = {
         "type": "debris_psd", "name": "debris_psd_bed", "material": F_CLC, "equation": "Eq 6-60 to 6-62",
         "parameters": {**betas, "c_beta": _n(C_BETA, "Eq 6-62 (beta 0.92 at X_jet 0.26)")},
-        "validity": {"d_p": {"min": 0.0, "max": 80.0, "unit": "um"}},
+        "validity": {"d_p": _r(0.0, 80.0, "um")},
         "source": "thesis",
         "notes": "jet and bubbling-bed debris: filter fines at 55 m/s (EXP 1), laser diffraction, deconvolved into "
                  "two beta functions; integer parts of e_a, e_b in the factorials (Sec. 6.2.5.3)",
@@ -123,8 +126,8 @@ def _entries(case: str) -> list[dict]:
     debris_cyc = {
         "type": "debris_psd", "name": "debris_psd_cyclone", "material": F_CLC, "equation": "Eq 6-60, 6-61",
         "parameters": {**betas, "beta": _n(BETA_CYCLONE, "Sec. 6.2.7.3")},
-        "validity": {"d_p": {"min": 0.0, "max": 80.0, "unit": "um"},
-                     "d_mother": {"min": 180.0, "max": 400.0, "unit": "um"}},
+        "validity": {"d_p": _r(0.0, 80.0, "um"),
+                     "d_mother": _r(180.0, 400.0, "um")},
         "source": "thesis",
         "notes": "cyclone debris: average of the Ch. 4 catch-pot PSDs truncated at 80 um and rescaled; truncate "
                  "further to the largest feed size when that is below d_max (Sec. 6.2.7.3)",

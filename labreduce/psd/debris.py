@@ -19,6 +19,8 @@ import numpy as np
 from scipy.special import betainc, gammaln
 
 from labreduce.core.errors import InputError
+from labreduce.core.units import convert
+from labreduce.psd.distribution import PSD
 
 THESIS_BETAS = {"e_a1": 1.64, "e_b1": 49.83, "e_a2": 3.07, "e_b2": 4.78, "d_max_um": 80.0}
 C_BETA = 0.3
@@ -89,8 +91,6 @@ def _params(params: Mapping | None, x_jet):
 
 def params_from_kernel(entry: Mapping) -> dict:
     """Plain parameters (d_max in µm) from a ``debris_psd`` kernel entry ``{"parameters": {name: {value, unit}}}``."""
-    from labreduce.core.units import convert
-
     out = {}
     for k, v in entry["parameters"].items():
         val, unit = (v["value"], v.get("unit", "dimensionless")) if isinstance(v, Mapping) else (v, None)
@@ -160,8 +160,6 @@ def debris_psd_fractions(edges_um, params: Mapping | None = None, *, x_jet: floa
 
 def debris_psd(edges_um=None, params=None, **kw):
     """The debris PSD as a :class:`~labreduce.psd.distribution.PSD` (default grid: 200 classes, 0-80 µm)."""
-    from labreduce.psd.distribution import PSD
-
     if edges_um is None:
         edges_um = np.concatenate([[0.0], np.geomspace(0.05, 80.0, 200)])
     return PSD(np.asarray(edges_um, float), debris_psd_fractions(edges_um, params, **kw), "q3", "debris")

@@ -234,12 +234,8 @@ class CollisionAccumulator:
 
     def __init__(self, n_regions: int, window, settings: DEMSettings, material: dict, rho_p: float,
                  d_default: float | None):
-        self.K = n_regions
-        self.window = window
-        self.s = settings
-        self.mat = material
-        self.rho_p = rho_p
-        self.d_default = d_default
+        self.K, self.window, self.s = n_regions, window, settings
+        self.mat, self.rho_p, self.d_default = material, rho_p, d_default
         shape = (self.K + 1, 2)
         self.n = np.zeros(shape, np.int64)
         self.n_above = np.zeros(shape, np.int64)
