@@ -327,6 +327,22 @@ def _check_validity(val, kt: KernelType | None, where: str, P: list[Problem]) ->
 def errors(problems: Iterable[Problem]) -> list[Problem]:
     return [p for p in problems if p.level == "error"]
 
+def schema_document() -> dict:
+    """The JSON schema of the format: the shipped file, with its kernel types and their required parameters (each
+    type's :meth:`~labreduce.kernels.spec.KernelType.schema_part`) taken from :data:`TYPES`."""
+    schema = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+    kernel = schema["$defs"]["kernel"]
+    kernel["properties"]["type"]["enum"] = list(TYPES)
+    kernel["allOf"] = [kt.schema_part() for kt in TYPES.values()]
+    return schema
+
+
+def write_schema(path: Path = SCHEMA_FILE) -> Path:
+    """Rewrite the shipped schema file from :func:`schema_document` (after adding a kernel type)."""
+    path.write_text(json.dumps(schema_document(), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    return path
+
+
 def schema_problems(doc: Any) -> list[Problem]:
     """Problems found by validating ``doc`` against the shipped JSON schema (empty when ``jsonschema`` is not
     installed; :func:`check` covers everything the schema says and more)."""
@@ -334,7 +350,7 @@ def schema_problems(doc: Any) -> list[Problem]:
         import jsonschema
     except ImportError:  # optional: the schema is for other people's tools
         return []
-    schema = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+    schema = schema_document()
     v = jsonschema.Draft202012Validator(schema)
     out = []
     for e in sorted(v.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):

@@ -115,6 +115,12 @@ class KernelType:
         name = self.canonical_input(name)
         return next((i for i in self.inputs if i.name == name), None)
 
+    def schema_part(self) -> dict:
+        """This type's part of the JSON schema: its kernels name every parameter of one required group."""
+        groups = [{"required": list(g)} for g in self.required]
+        need = groups[0] if len(groups) == 1 else {"anyOf": groups}
+        return {"if": {"properties": {"type": {"const": self.name}}}, "then": {"properties": {"parameters": need}}}
+
     @property
     def param_names(self) -> list[str]:
         return [p.name for p in self.params]
