@@ -59,3 +59,14 @@ def test_text_report_gives_numbers_with_units(result):
     s = result.samples[0]
     assert f"Dv50 {s['dv50_um']:.4g} µm" in text
     assert text.count("beta component") == len(result.mixtures)
+
+
+def test_statistics_and_figure_come_from_the_psd_layer(result):
+    """The kind and ``labreduce psd stats`` give the same per-record statistics (psd/samples.py), and the figure
+    draws every record the kind read (psd/figures.py), without reading the files again."""
+    from labreduce.cli.psd import sample_stats
+
+    again = [s for f in result.files for s in sample_stats(f, "auto")]
+    assert json.dumps(again, sort_keys=True) == json.dumps(result.samples, sort_keys=True)
+    assert len(result.curves) == len(result.samples)
+    assert set(result.figures()) == {"psd_overlay"}
