@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.reductions import edx
+from labreduce.kinds.edx import reduce_edx
+from labreduce.kinds.edx import reduction as edx
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,7 +46,7 @@ def test_binary_mixture_inverts_a_constructed_mixture():
 
 
 def test_generated_spectra_reproduce_table_2_1(campaign):
-    r = edx.reduce_edx(campaign / "edx")
+    r = reduce_edx(campaign / "edx")
     mv = r.material_values()
     f, e = mv["F-CLC"], mv["E-CLC"]
     assert f["n_spectra"] == e["n_spectra"] == 16
@@ -56,7 +57,7 @@ def test_generated_spectra_reproduce_table_2_1(campaign):
     assert f["mn_o_mean_of_ratios"]["mean"] == pytest.approx(2.01, abs=1e-3)
     assert e["mn_o_mean_of_ratios"]["mean"] == pytest.approx(2.43, abs=1e-3)
     assert e["nearest_oxide"] == "Mn3O4"  # as the thesis attributes E-CLC
-    r2 = edx.reduce_edx(campaign / "edx", mn_o_ratio="ratio_of_means")
+    r2 = reduce_edx(campaign / "edx", mn_o_ratio="ratio_of_means")
     assert r2.material_values()["F-CLC"]["mn_o_ratio"] == pytest.approx(57.5 / 29, abs=1e-4)
     assert "traces" in r.table_2_1a().set_index("material").loc["F-CLC"].tolist()
 
@@ -76,7 +77,7 @@ def test_total_mismatch_is_flagged(tmp_path):
     d.mkdir()
     pd.DataFrame([{"material": "X", "spectrum": "1", "Mn": 60, "O": 30, "C": 10, "Total": 105}]).to_csv(
         d / "edx.csv", index=False)
-    assert [f.kind for f in edx.reduce_edx(d).flags] == ["total_mismatch"]
+    assert [f.kind for f in reduce_edx(d).flags] == ["total_mismatch"]
 
 
 def test_export_statistics_rows_skipped_and_material_from_folder(tmp_path):
@@ -87,7 +88,7 @@ def test_export_statistics_rows_skipped_and_material_from_folder(tmp_path):
             {"spectrum": "Mean", "Mn": 57.5, "O": 29.5, "C": 13},
             {"spectrum": "Std. deviation", "Mn": 0.7, "O": 0.7, "C": 0}]
     pd.DataFrame(rows).to_csv(d / "edx.csv", index=False)
-    r = edx.reduce_edx(tmp_path / "edx")
+    r = reduce_edx(tmp_path / "edx")
     v = r.material_values()["F-CLC"]
     assert v["n_spectra"] == 2
     assert v["mn_o_mean_of_ratios"]["mean"] == pytest.approx((58 / 29 + 57 / 30) / 2)

@@ -10,6 +10,7 @@ import pytest
 
 from labreduce.cli.main import main
 from labreduce.readers.indentation import IndentCurve, read_indentation_file
+from labreduce.kinds.indentation import reduce_indentation
 from labreduce.kinds.indentation import reduction as ind
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,7 +70,7 @@ def test_table_2_5_format():
 
 
 def test_example_data_round_trip_within_reported_spread(campaign):
-    r = ind.reduce_indentation(campaign / "indentation")
+    r = reduce_indentation(campaign / "indentation")
     mv = r.material_values()
     # generated with exactly the Table 2-5 sample means and CVs; measurement noise on top
     for mat, E, H, n in (("F-CLC", 192.5, 5.2, 12), ("E-CLC", 41.4, 2.9, 3)):
@@ -90,7 +91,7 @@ def test_example_data_round_trip_within_reported_spread(campaign):
 
 
 def test_keep_pop_ins_setting_changes_membership(campaign):
-    r = ind.reduce_indentation(campaign / "indentation", exclude_pop_ins=False)
+    r = reduce_indentation(campaign / "indentation", exclude_pop_ins=False)
     assert r.material_values()["E-CLC"]["n_valid"] == 6
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from labreduce.cli.main import main
 from labreduce.core.io import sha256
-from labreduce.campaign.materials import MaterialRecord, load_materials, materials_table
+from labreduce.kinds.materials import MaterialRecord, load_materials, materials_table
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
+from labreduce.kinds.porosimetry import reduce_porosimetry
 from labreduce.kinds.porosimetry import reduction as por
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,7 +33,7 @@ def test_envelope_from_bulk_and_porosity_by_hand():
 
 
 def test_table_2_4_round_trip(campaign):
-    r = por.reduce_porosimetry(campaign / "porosimetry")
+    r = reduce_porosimetry(campaign / "porosimetry")
     mv = r.material_values()
     # the generator sets the run envelope densities to sample mean 3300 / 3000 kg/m³ (Table 2-4); only the
     # rounding of the exported g/ml values (5 decimals) separates the reduction from them
@@ -70,6 +71,6 @@ def test_envelope_undeterminable_exit_2(tmp_path, capsys):
 def test_stated_porosity_mismatch_is_flagged(tmp_path):
     d = _csv(tmp_path, [{"sample": "a", "material": "X", "bulk_density_g_ml": 1.9, "skeletal_density_g_ml": 3.6,
                          "envelope_density_g_ml": 3.3, "porosity_pct": 20.0}])
-    r = por.reduce_porosimetry(d)
+    r = reduce_porosimetry(d)
     assert [f.kind for f in r.flags if f.kind == "porosity_mismatch"] == ["porosity_mismatch"]
     assert r.runs["porosity"].iloc[0] == pytest.approx(1 - 3.3 / 3.6)

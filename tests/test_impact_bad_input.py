@@ -147,7 +147,7 @@ def test_density_from_the_campaign_characterisation_when_not_typed(tmp_path, cap
     make_book(book)
     (book / "materials.csv").unlink()
     from labreduce.kinds.impact.kind import reduce
-    from labreduce.campaign.materials import load_materials
+    from labreduce.kinds.materials import load_materials
 
     res = reduce(camp / "impact")
     rho = load_materials(camp)["F-CLC"].value("density")

@@ -142,9 +142,9 @@ def test_run_hook_writes_kernels_json_and_skips_bad_entries(tmp_path, capsys):
 
 
 def test_hook_is_registered():
-    from labreduce.campaign.run import campaign_hooks
+    from labreduce.campaign.hooks import all_hooks
 
-    assert write_campaign_kernels in campaign_hooks()
+    assert write_campaign_kernels in all_hooks()
 
 
 def test_shipped_schema_agrees_with_the_checks(thesis_file):

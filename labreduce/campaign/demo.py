@@ -12,13 +12,17 @@ import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from scipy import stats
 
+from labreduce.campaign.report import render_campaign_report
 from labreduce.core.errors import Flag
-from labreduce.kinds import ExperimentKind
-from labreduce.reports import Equation, Figure, Paragraph, Section, Table, fmt_interval, fmt_number, fmt_pm
 from labreduce.core.result import ReductionResult
+from labreduce.kinds import ExperimentKind
+from labreduce.reports import (Equation, Figure, Paragraph, Section, Table, fmt_interval, fmt_number, fmt_pm,
+                               render_kind_report)
 
 DEMO_KIND = ExperimentKind(name="demo", title="Demo breakage tests", reduce=lambda path, **s: None,
                            folder="demo")
@@ -26,8 +30,6 @@ DEMO_KIND = ExperimentKind(name="demo", title="Demo breakage tests", reduce=lamb
 
 def _ols(x: np.ndarray, y: np.ndarray) -> dict:
     """Straight line y = slope·x + intercept by ordinary least squares with standard errors and 95 % intervals."""
-    from scipy import stats
-
     n = len(x)
     X = np.column_stack([np.ones(n), x])
     beta, *_ = np.linalg.lstsq(X, y, rcond=None)
@@ -70,8 +72,6 @@ class DemoResult(ReductionResult):
         return {"points": pd.DataFrame({"X [J m⁻²]": self.x, "R [-]": self.y})}
 
     def figures(self) -> dict:
-        import matplotlib.pyplot as plt
-
         fig, ax = plt.subplots(figsize=(6.0, 3.8))
         ax.plot(self.x, self.y, "o", ms=4, mfc="none", label="measured R")
         xs = np.linspace(0, self.x.max() * 1.05, 50)
@@ -139,9 +139,6 @@ def demo_result(files=(), *, slope: float = 2.7e-5, b_sp: float = 1.5e-3, n: int
 
 
 def main(argv=None) -> int:
-    from labreduce.reports import render_kind_report
-    from labreduce.campaign.report import render_campaign_report
-
     p = argparse.ArgumentParser(description="Render a demo report (preview your templates without data).")
     p.add_argument("out", type=Path)
     p.add_argument("--templates", type=Path)

@@ -12,10 +12,11 @@ import json
 from pathlib import Path
 from typing import Iterable
 
-from labreduce import __version__
+from labreduce import __version__, kinds
 from labreduce.core.errors import InputError
 from labreduce.core.io import dumps_json, sha256
 from labreduce.kernels.format import Kernel, KernelSet, default_name, utc_now
+from labreduce.kinds.materials import materials_from_results
 
 
 def _plain(obj) -> object:
@@ -69,8 +70,6 @@ def kernels_from_results(results, campaign: str | Path | None = None) -> KernelS
                 skipped.append({"experiment": kname, "entry": j, "name": e["name"], "error": str(err)})
     prov = {"source": "campaign", "campaign": None if campaign is None else str(campaign),
             "raw_files": all_files, "settings": settings}
-    from labreduce.campaign.materials import materials_from_results
-
     mats = materials_from_results(results)  # properties measured in the same campaign travel with the kernels
     if mats:
         prov["materials"] = {n: _plain(m.to_dict()) for n, m in mats.items()}
@@ -81,8 +80,6 @@ def kernels_from_results(results, campaign: str | Path | None = None) -> KernelS
 
 def export_campaign(campaign: str | Path, settings_for=lambda kind: {}, progress=None) -> KernelSet:
     """Reduce every recognised experiment folder of ``campaign`` and collect its kernels (nothing is written)."""
-    from labreduce import kinds
-
     campaign = Path(campaign)
     if not campaign.is_dir():
         raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "

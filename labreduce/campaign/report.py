@@ -8,13 +8,18 @@ from ``kernels.json`` in the output folder when the kernel export wrote one, els
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pandas as pd
 
 from labreduce import __version__
-from labreduce.reports import Paragraph, Section, Table, new_pdf, render_sections, title_page
+from labreduce.campaign.kernels import kernels_from_results
 from labreduce.core.format import fmt_interval, fmt_number, fmt_value
+from labreduce.core.io import atomic_path
+from labreduce.core.units import HEADER_UNITS
+from labreduce.reports import (Paragraph, Section, Table, format_date_range, new_pdf, render_kind_report,
+                               render_sections, result_date_range, result_materials, title_page)
 from labreduce.reports.templates import fill, load_template, logo_path
 
 ID_COLUMNS = ("experiment", "kind", "sample", "material", "run", "id", "name")
@@ -27,8 +32,6 @@ _ROW_IDS = ("experiment", "kind", "material", "condition", "sample", "run", "id"
 
 def _split_unit(key: str) -> tuple[str, str]:
     """``"envelope_density_kg_m3"`` -> ``("envelope_density", "kg/m^3")`` by the header-suffix convention."""
-    from labreduce.core.units import HEADER_UNITS
-
     parts = str(key).split("_")
     for n in (2, 1):
         if len(parts) > n and "_".join(parts[-n:]) in HEADER_UNITS:
@@ -146,8 +149,6 @@ def _validity_text(v) -> str:
 
 def _covariance_se(cov) -> dict:
     """Standard errors √C_ii from a kernel's covariance block (parameters' own units)."""
-    import math
-
     try:
         names, m = cov["names"], cov["matrix"]
         return {n: math.sqrt(m[i][i]) for i, n in enumerate(names) if m[i][i] is not None and m[i][i] >= 0}
@@ -182,8 +183,6 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     kernels : list of dict, optional
         Kernel entries to list (default: :func:`load_kernels`).
     """
-    from labreduce.core.io import atomic_path
-
     tpl = load_template("summary", templates)
     campaign = Path(campaign)
     files = [Path(p) for _, r in results for p in r.files if Path(p).is_file()]
@@ -198,12 +197,10 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
                logo_width=float(tpl["document"].get("logo_width_mm", 30)), files_heading=tp["files_heading"],
                organisation=tpl["document"].get("organisation", ""))
 
-    from labreduce.reports import _fmt_dates, result_date_range, result_materials
-
     kinds = pd.DataFrame([{"experiment": k.name, "title": k.title, "folder": f"{k.dirname}/",
                            "files": len(r.files), "flags": len(r.flags),
                            "materials": ", ".join(result_materials(r)) or "–",
-                           "dates": _fmt_dates(result_date_range(r))} for k, r in results],
+                           "dates": format_date_range(result_date_range(r))} for k, r in results],
                          columns=["experiment", "title", "folder", "files", "flags", "materials", "dates"])
     t = tpl["experiments"]
     sections = [Section(t["title"], [Table(t["caption"], kinds)])]
@@ -240,12 +237,7 @@ def campaign_kernels(campaign: Path | None, results, out: Path | None = None) ->
     checked entries the kernel export would write (``labreduce.campaign.kernels``), else every ``result.kernels()``."""
     if out is not None and (Path(out) / "kernels.json").is_file():
         return load_kernels(out, results)
-    try:
-        from labreduce.campaign.kernels import kernels_from_results
-
-        return [k.to_dict() for k in kernels_from_results(results, campaign=campaign)]
-    except ImportError:
-        return load_kernels(None, results)
+    return [k.to_dict() for k in kernels_from_results(results, campaign=campaign)]
 
 
 def render_campaign_reports(campaign: Path, results, out: Path, *, templates: str | Path | None = None,
@@ -257,8 +249,6 @@ def render_campaign_reports(campaign: Path, results, out: Path, *, templates: st
     the campaign summary. ``problems``: filled with ``{report name: [(figure caption, message), ...]}`` for
     figures whose axes lack a label with a unit.
     """
-    from labreduce.reports import render_kind_report
-
     out = Path(out)
     written = []
     if not kinds_only:

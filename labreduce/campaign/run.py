@@ -12,15 +12,18 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import matplotlib.pyplot as plt  # noqa: E402
+
 from labreduce import __version__  # noqa: E402
 from labreduce import kinds  # noqa: E402
-from labreduce.core.io import safe_name, save_figure, sha256, write_csv, write_json  # noqa: E402
+from labreduce.campaign.hooks import all_hooks  # noqa: E402
+from labreduce.core.errors import InputError  # noqa: E402
+from labreduce.core.io import remove_partials, safe_name, save_figure, sha256, write_csv, write_json  # noqa: E402
+from labreduce.reports import render_kind_report  # noqa: E402
 
 
 def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
     """Write tables, figures, the JSON summary and (optionally) the PDF report of one reduced kind."""
-    import matplotlib.pyplot as plt
-
     d = Path(out) / kind.dirname
     d.mkdir(parents=True, exist_ok=True)
     written = []
@@ -31,8 +34,6 @@ def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
         plt.close(fig)
     written.append(write_json(d / "summary.json", result.to_json()))
     if report:
-        from labreduce.reports import render_kind_report
-
         written.append(render_kind_report(kind, result, Path(out) / f"{kind.name}_report.pdf"))
     # paths relative to the output folder, so the summary is the same wherever the outputs are written
     return {"kind": kind.name, "n_files": len(result.files), "n_flags": len(result.flags),
@@ -42,9 +43,8 @@ def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
 
 def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {}, report: bool = True,
                  progress=None) -> dict:
-    """Reduce every experiment folder of ``campaign`` that a registered kind recognises."""
-    from labreduce.core.errors import InputError
-
+    """Reduce every experiment folder of ``campaign`` that a registered kind recognises, write each kind's
+    outputs, then run the campaign hooks (:mod:`labreduce.campaign.hooks`) and write ``summary.json``."""
     campaign = Path(campaign)
     if not campaign.is_dir():
         raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "
@@ -53,8 +53,6 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
     if out.resolve() == campaign.resolve() or campaign.resolve() in out.resolve().parents:
         raise InputError("the output folder may not be inside the campaign folder (raw data is never written)",
                          file=out)
-    from labreduce.core.io import remove_partials
-
     remove_partials(out)  # leftovers of a killed run; finished outputs are only ever replaced whole
     found = kinds.find_in_campaign(campaign)
     if not found:
@@ -71,32 +69,10 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
     summary = {"labreduce_version": __version__, "campaign": str(campaign),
                "experiments": entries,
                "files": {str(p): sha256(p) for _, r in results for p in r.files if Path(p).is_file()}}
-    hooks = campaign_hooks()
-    for hook in hooks:
+    for hook in all_hooks():
         extra = hook(campaign, out, results, report=report)
         if extra:
             summary.update(extra)
     write_json(out / "summary.json", summary)
     return summary
 
-
-_HOOKS: list[Callable] = []
-
-
-def register_campaign_hook(fn: Callable) -> Callable:
-    """Register ``fn(campaign, out, results, report=...) -> dict | None`` to run after all kinds are reduced
-    (kernel export, campaign summary report, ...)."""
-    if fn not in _HOOKS:
-        _HOOKS.append(fn)
-    return fn
-
-
-def campaign_hooks() -> list[Callable]:
-    import importlib
-    import pkgutil
-
-    import labreduce.campaign.hooks as hp
-
-    for m in pkgutil.iter_modules(hp.__path__):
-        importlib.import_module(f"labreduce.campaign.hooks.{m.name}")
-    return list(_HOOKS)

@@ -11,13 +11,20 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import pkgutil
 import sys
 import traceback
 from pathlib import Path
 
-from labreduce import __version__
+from tqdm import tqdm
+
+import labreduce.cli as cli_pkg
+from labreduce import __version__, kinds
+from labreduce.campaign.run import run_campaign, write_kind_outputs
 from labreduce.core.errors import InputError
+from labreduce.core.io import dumps_json
+from labreduce.readers.workbook import write_template
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -27,8 +34,6 @@ class CommandError(Exception):
 
 
 def _print_json(doc) -> None:
-    from labreduce.core.io import dumps_json
-
     sys.stdout.write(dumps_json(doc) + "\n")
 
 
@@ -42,10 +47,6 @@ def emit(args, doc, text: str | None = None) -> None:
 
 def progress(iterable=None, **kw):
     """A progress bar on stderr (quiet when stderr is not a terminal or with LABREDUCE_NO_PROGRESS)."""
-    import os
-
-    from tqdm import tqdm
-
     disable = os.environ.get("LABREDUCE_NO_PROGRESS") == "1" or kw.pop("disable", None)
     if disable is None:
         disable = not sys.stderr.isatty()
@@ -76,10 +77,8 @@ def _settings_from(kind, args) -> dict:
     return s
 
 
-def _campaign_settings(args):
+def campaign_settings(args):
     """Settings of a whole-campaign command: ``--set`` routed to the kinds that know each one."""
-    from labreduce import kinds
-
     route = kinds.route_settings(parse_set_options(getattr(args, "set", None)))
 
     def settings_for(kind) -> dict:
@@ -91,9 +90,6 @@ def _campaign_settings(args):
 
 
 def cmd_reduce(args) -> int:
-    from labreduce import kinds
-    from labreduce.campaign.run import write_kind_outputs
-
     kind = kinds.get(args.kind)
     result = kind.reduce(Path(args.path), **_settings_from(kind, args))
     if args.out:
@@ -108,9 +104,7 @@ def cmd_reduce(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from labreduce.campaign.run import run_campaign
-
-    summary = run_campaign(Path(args.campaign), Path(args.out), settings_for=_campaign_settings(args),
+    summary = run_campaign(Path(args.campaign), Path(args.out), settings_for=campaign_settings(args),
                            report=not args.no_report, progress=progress)
     if args.json:
         _print_json(summary)
@@ -126,9 +120,6 @@ def cmd_run(args) -> int:
 
 
 def cmd_template(args) -> int:
-    from labreduce import kinds
-    from labreduce.readers.workbook import write_template
-
     kind = kinds.get(args.kind)
     if kind.schema is None:
         raise CommandError(f"experiment kind '{kind.name}' has no data-entry workbook")
@@ -139,8 +130,6 @@ def cmd_template(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from labreduce import kinds
-
     p = argparse.ArgumentParser(
         prog="labreduce",
         description="Reduce particle-attrition lab records (impact, cyclone, jet, PSD) to validated numbers, "
@@ -193,8 +182,6 @@ def build_parser() -> argparse.ArgumentParser:
         tp.set_defaults(func=cmd_template, kind=k.name)
 
     # other command modules register themselves
-    import labreduce.cli as cli_pkg
-
     for m in sorted(pkgutil.iter_modules(cli_pkg.__path__), key=lambda m: m.name):
         if m.name == "main":
             continue

@@ -10,13 +10,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from labreduce import __version__, kinds
+from labreduce.campaign.report import render_campaign_reports
+from labreduce.cli.main import CommandError, campaign_settings, emit, progress
+from labreduce.core.errors import InputError
+
 
 def cmd_report(args) -> int:
-    from labreduce import __version__, kinds
-    from labreduce.cli.main import CommandError, _campaign_settings, emit, progress
-    from labreduce.core.errors import InputError
-    from labreduce.campaign.report import render_campaign_reports
-
     campaign = Path(args.campaign)
     if not campaign.is_dir():
         raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "
@@ -28,7 +28,7 @@ def cmd_report(args) -> int:
     if args.templates and not Path(args.templates).is_dir():
         raise CommandError(f"templates folder not found: {args.templates}")
     found = kinds.find_in_campaign(campaign)
-    settings_for = _campaign_settings(args)
+    settings_for = campaign_settings(args)
     results = [(kind, kind.reduce(folder, **settings_for(kind)))
                for kind, folder in progress(found, desc="reducing", unit="kind")]
     problems: dict = {}

@@ -31,12 +31,8 @@ class InputError(ValueError):
                  got: Any = None, field: str | None = None):
         self.message = message
         self.file = str(file) if file is not None else None
-        self.sheet = sheet
-        self.row = row
-        self.column = column
-        self.expected = expected
-        self.got = got
-        self.field = field
+        self.sheet, self.row, self.column, self.field = sheet, row, column, field  # where
+        self.expected, self.got = expected, got  # what
         super().__init__(self.__str__())
 
     def located(self, **where) -> "InputError":

@@ -6,6 +6,7 @@ tables and figures that describe it.
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -13,6 +14,7 @@ from typing import Any
 import pandas as pd
 
 from labreduce.core.errors import Flag
+from labreduce.core.io import dumps_json
 
 
 def merge_settings(settings: dict, defaults: dict, kind: str, known=None) -> tuple[dict, list[Flag]]:
@@ -24,13 +26,22 @@ def merge_settings(settings: dict, defaults: dict, kind: str, known=None) -> tup
     return merged, flags
 
 
+def flag_lines(flags) -> list[str]:
+    """The ``[[flags]]`` block of a plain-text report (nothing when there are no flags)."""
+    if not flags:
+        return []
+    return ["[[flags]]", *(f"    {f}" for f in flags)]
+
+
 @dataclass
 class ReductionResult:
-    """Base class of experiment reductions (impact, cyclone, jet, ...).
+    """Base class of every experiment reduction (impact, cyclone, jet, psd, dem, indentation, porosimetry, edx).
 
-    Subclasses fill ``files`` (raw inputs), ``flags``, and override :meth:`to_json`, :meth:`tables`,
-    :meth:`figures`, :meth:`report_sections`; optionally :meth:`summary_rows` (campaign summary table) and
-    :meth:`kernels` (entries for the kernel file).
+    Subclasses are dataclasses that add their own fields (all with defaults) after ``kind``, ``files`` (raw
+    inputs), ``flags`` and ``settings`` (the settings used), and override :meth:`to_json`, :meth:`tables`,
+    :meth:`figures`, :meth:`report_sections`; optionally :meth:`summary_rows` (campaign summary table),
+    :meth:`kernels` (entries for the kernel file), :meth:`material_properties` (entries for the materials registry,
+    :mod:`labreduce.kinds.materials`) and :meth:`report` (plain text).
     """
 
     kind: str
@@ -57,12 +68,20 @@ class ReductionResult:
     def kernels(self) -> list[dict]:
         return []
 
+    def material_properties(self) -> dict[str, dict[str, dict]]:
+        """Measured material properties, ``{material: {property: record}}`` (see
+        :func:`labreduce.kinds.materials.property_record`); empty for kinds that measure none."""
+        return {}
+
+    def summary(self) -> dict:
+        """Counts for a one-line summary: kind, number of raw files and of flags (by level)."""
+        levels: dict[str, int] = {}
+        for f in self.flags:
+            levels[f.level] = levels.get(f.level, 0) + 1
+        return {"kind": self.kind, "n_files": len(self.files), "n_flags": len(self.flags), "flags_by_level": levels}
+
     def report(self) -> str:
         """A plain-text report of the result (like lmfit's ``fit_report``)."""
-        import json
-
-        from labreduce.core.io import dumps_json
-
         lines = [f"[[{self.kind} reduction]]", f"    files: {len(self.files)}"]
         doc = json.loads(dumps_json(self.to_json()))
         for k, v in doc.items():
@@ -70,7 +89,4 @@ class ReductionResult:
                 lines.append(f"    {k}: {len(v)} entries")
             else:
                 lines.append(f"    {k}: {v}")
-        if self.flags:
-            lines.append("[[flags]]")
-            lines += [f"    {f}" for f in self.flags]
-        return "\n".join(lines)
+        return "\n".join(lines + flag_lines(self.flags))

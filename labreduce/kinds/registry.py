@@ -1,8 +1,8 @@
 """Registry of experiment kinds (MultiQC-style: each kind registers itself; ``labreduce run`` asks them all).
 
 A kind is a folder name in a campaign (``impact/``, ``cyclone/``, ``jet/``, ...), a data-entry schema, and a
-function that reduces a workbook or folder into a :class:`~labreduce.core.result.ReductionResult`. Modules in this
-package register on import; :func:`discover` imports them all.
+function that reduces a workbook or folder into a :class:`~labreduce.core.result.ReductionResult`. The kind packages
+of this package (``impact/``, ``indentation/``, ...) register on import; :func:`discover` imports them all.
 """
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ import pkgutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
+
+from labreduce.core.errors import InputError
 
 
 @dataclass
@@ -51,12 +53,12 @@ def register(kind: ExperimentKind) -> ExperimentKind:
 
 
 def discover() -> dict[str, ExperimentKind]:
-    """Import every module of this package once, so each registers its kind; return the registry in order."""
+    """Import every kind package of this package once, so each registers its kind; return the registry in order."""
     global _discovered
     if not _discovered:
         package = importlib.import_module(_PACKAGE)  # the kinds package itself (already imported: our parent)
         for m in pkgutil.iter_modules(package.__path__):
-            if m.name != "registry":
+            if m.ispkg:  # one package per kind; modules beside them (registry, shared helpers) register none
                 importlib.import_module(f"{_PACKAGE}.{m.name}")
         _discovered = True
     return dict(sorted(_REGISTRY.items(), key=lambda kv: (kv[1].order, kv[0])))
@@ -73,8 +75,6 @@ def route_settings(settings: dict) -> Callable[[ExperimentKind], dict]:
     """Campaign-wide settings (``labreduce run --set``): each kind gets only the settings it knows, so that a
     setting of one kind (``model_selection``, ``fit_weighting``) does not trip another that refuses unknown
     names. A setting that no registered kind knows is refused (InputError naming it), not silently dropped."""
-    from labreduce.core.errors import InputError
-
     known = {name: k.known_settings() for name, k in discover().items()}
     if all(v is not None for v in known.values()):
         everyone = set().union(*known.values())

@@ -9,6 +9,12 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
+from matplotlib.category import StrCategoryConverter
+
+from labreduce.core.format import fmt_number
+from labreduce.core.units import ureg
+
 _BRACKETS = re.compile(r"\[[^\]]+\]")
 _PARENS = re.compile(r"\(([^()]+)\)")
 _SUP = str.maketrans({"⁰": "0", "¹": "1", "²": "2", "³": "3", "⁴": "4", "⁵": "5", "⁶": "6", "⁷": "7", "⁸": "8",
@@ -23,8 +29,6 @@ def _is_unit(text: str) -> bool:
     t = re.sub(r"([A-Za-zµμ])([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)", lambda m: m.group(1) + "^" + m.group(2), t).translate(_SUP)
     t = re.sub(r"\s+", "*", t.strip())
     try:
-        from labreduce.core.units import ureg
-
         ureg.parse_units(t)
         return True
     except Exception:  # noqa: BLE001 - anything pint cannot read is not a unit
@@ -54,8 +58,6 @@ def _is_number_text(t: str) -> bool:
 
 def is_categorical(axis) -> bool:
     """True when an axis names categories (string ticks: regions, samples), which carry no unit."""
-    from matplotlib.category import StrCategoryConverter
-
     conv = axis.get_converter() if hasattr(axis, "get_converter") else getattr(axis, "converter", None)
     if isinstance(conv, StrCategoryConverter):
         return True
@@ -98,7 +100,7 @@ def figure_problems(fig) -> list[str]:
 
 def pdf_text(path: str | Path) -> str:
     """All text of a PDF, page after page (pypdf extraction, what a reader can copy or search)."""
-    from pypdf import PdfReader
+    from pypdf import PdfReader  # optional (dev extras): only the report tests read PDFs back
 
     reader = PdfReader(str(path))
     return "\n".join(page.extract_text() or "" for page in reader.pages)
@@ -106,8 +108,7 @@ def pdf_text(path: str | Path) -> str:
 
 def page_ink(path: str | Path, scale: float = 0.5, footer_mm: float = 14.0) -> list[float]:
     """Fraction of non-white pixels of each page's body (the footer strip excluded), rendered with pypdfium2."""
-    import numpy as np
-    import pypdfium2 as pdfium
+    import pypdfium2 as pdfium  # optional (dev extras): only the report tests render pages
 
     doc = pdfium.PdfDocument(str(path))
     out = []
@@ -179,8 +180,6 @@ def missing_numbers(text: str, numbers, sig: int = 4) -> list[tuple[float, str]]
     ``1.450`` and ``1.45e+00`` all match 1.4501 at 4 significant digits, while ``1.5`` (2 digits) or ``1.4501``
     (5 digits) do not.
     """
-    from labreduce.core.format import fmt_number
-
     values = number_tokens(text)
     missing = []
     for v in numbers:

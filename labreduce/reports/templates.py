@@ -36,6 +36,8 @@ import os
 import tomllib
 from pathlib import Path
 
+from labreduce.core.errors import InputError
+
 DEFAULTS: dict = {
     "document": {
         "organisation": "",
@@ -142,8 +144,6 @@ def _merge(base: dict, over: dict) -> dict:
 
 
 def _read_toml(path: Path) -> dict:
-    from labreduce.core.errors import InputError
-
     try:
         with open(path, "rb") as f:
             return tomllib.load(f)

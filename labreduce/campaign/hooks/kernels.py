@@ -4,15 +4,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from labreduce.campaign.run import register_campaign_hook
+from labreduce.campaign.hooks import register
+from labreduce.campaign.kernels import kernels_from_results
+from labreduce.kernels.format import dump
 
 
-@register_campaign_hook
+@register(order=20)
 def write_campaign_kernels(campaign, out, results, report: bool = True) -> dict:
     """Collect the kernels of the reduced experiments with provenance and write them atomically."""
-    from labreduce.campaign.kernels import kernels_from_results
-    from labreduce.kernels.format import dump
-
     ks = kernels_from_results(results, campaign=campaign)
     path = dump(ks, Path(out) / "kernels.json")
     for s in ks.provenance.get("skipped", []):

@@ -103,7 +103,7 @@ def _tag(df: pd.DataFrame | None) -> pd.DataFrame | None:
 def _with_registry_densities(materials: pd.DataFrame, path: Path, missing: set, flags: list) -> pd.DataFrame:
     """Add the envelope densities of ``missing`` materials from the campaign's characterisation/ folder."""
     from labreduce.core.errors import Flag
-    from labreduce.campaign.materials import load_materials
+    from labreduce.kinds.materials import load_materials
 
     folder = path if path.is_dir() else path.parent
     campaign = folder.parent

@@ -19,13 +19,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import curve_fit
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.core.result import ReductionResult, merge_settings
+from labreduce.core.stats import mean_cv
 
 K_BERKOVICH = 24.5  # ideal Berkovich area function A = 24.5 h_c² (Oliver and Pharr 1992)
 EPSILON_BERKOVICH = 0.75  # geometry constant for a paraboloid of revolution / Berkovich (Oliver and Pharr 1992)
@@ -130,8 +130,6 @@ class UnloadingFit:
 def fit_unloading(h: np.ndarray, F: np.ndarray, h_max: float, F_max: float) -> UnloadingFit:
     """Fit F = F0 ((h − h_f)/(h_max − h_f))^m (the Oliver-Pharr power law written about the peak, so the
     parameters are well scaled); α = F0 / (h_max − h_f)^m and S = m F0 / (h_max − h_f)."""
-    from scipy.optimize import curve_fit
-
     hs, Fs = 1e9, 1e3  # fit in nm and mN
     x, y = np.asarray(h) * hs, np.asarray(F) * Fs
     hm = h_max * hs
@@ -337,23 +335,6 @@ def analyse_curve(curve, settings: dict | None = None) -> tuple[IndentResult, li
 
 # ---------------------------------------------------------------------------------------------- statistics
 
-def mean_cv(values) -> dict:
-    """Mean, sample standard deviation (ddof = 1), CV = SD/mean, n, standard error and 95 % t interval."""
-    from scipy import stats
-
-    v = np.asarray([x for x in values if np.isfinite(x)], float)
-    n = len(v)
-    if n == 0:
-        return {"mean": float("nan"), "sd": float("nan"), "cv": float("nan"), "n": 0, "se": float("nan"),
-                "ci95": [float("nan"), float("nan")]}
-    mean = float(v.mean())
-    sd = float(v.std(ddof=1)) if n > 1 else float("nan")
-    se = sd / math.sqrt(n) if n > 1 else float("nan")
-    t = float(stats.t.ppf(0.975, n - 1)) if n > 1 else float("nan")
-    return {"mean": mean, "sd": sd, "cv": sd / mean if n > 1 and mean else float("nan"), "n": n, "se": se,
-            "ci95": [mean - t * se, mean + t * se]}
-
-
 def table_2_5_text(mean: float, cv: float, decimals: int = 1) -> str:
     """Format as Table 2-5: ``'192.5 (CV=3%)'``."""
     if not np.isfinite(mean):
@@ -363,204 +344,32 @@ def table_2_5_text(mean: float, cv: float, decimals: int = 1) -> str:
     return f"{mean:.{decimals}f} (CV={cv * 100:.0f}%)"
 
 
-# -------------------------------------------------------------------------------------------- the reduction
-
-@dataclass
-class IndentationResult(ReductionResult):
-    """Nano-indentation reduction: per-indent Oliver-Pharr results and per-material means (Table 2-5)."""
-
-    indents: list[IndentResult] = field(default_factory=list)
-    curves: list[Any] = field(default_factory=list)
-
-    # groups: material x nominal load
-    def groups(self) -> list[dict]:
-        out = []
-        keys = sorted({(r.material, round(r.nominal_load_N * 1e3, 3)) for r in self.indents})
-        for mat, load_mN in keys:
-            members = [r for r in self.indents if r.material == mat and round(r.nominal_load_N * 1e3, 3) == load_mN]
-            ok = [r for r in members if r.valid]
-            E = mean_cv([r.E / 1e9 for r in ok])
-            H = mean_cv([r.H / 1e9 for r in ok])
-            out.append({"material": mat, "nominal_load_mN": load_mN, "n_indents": len(members), "n_valid": len(ok),
-                        "E_GPa": E, "H_GPa": H,
-                        "E_r_GPa": mean_cv([r.E_r / 1e9 for r in ok]),
-                        "E_over_H": E["mean"] / H["mean"] if H["n"] and H["mean"] else float("nan"),
-                        "indents": [r.name for r in ok]})
-        return out
-
-    def material_values(self) -> dict[str, dict]:
-        """Per material the group used for the material's E and H: the reference load (25 mN, as the thesis)
-        when it has valid indents, else the load with most valid indents."""
-        ref = self.settings.get("reference_load_mN", DEFAULT_SETTINGS["reference_load_mN"])
-        by_mat: dict[str, dict] = {}
-        for g in self.groups():
-            if g["n_valid"] == 0:
-                continue
-            cur = by_mat.get(g["material"])
-            is_ref = ref is not None and abs(g["nominal_load_mN"] - float(ref)) < 1e-6
-            if cur is None or is_ref or (not cur.get("_ref") and g["n_valid"] > cur["n_valid"]):
-                by_mat[g["material"]] = {**g, "_ref": is_ref}
-        return {k: {kk: vv for kk, vv in v.items() if kk != "_ref"} for k, v in by_mat.items()}
-
-    def to_json(self) -> dict:
-        groups = self.groups()
-        return {"kind": self.kind, "settings": self.settings,
-                "table_2_5": {m: {"E_GPa": table_2_5_text(g["E_GPa"]["mean"], g["E_GPa"]["cv"]),
-                                  "H_GPa": table_2_5_text(g["H_GPa"]["mean"], g["H_GPa"]["cv"]),
-                                  "nominal_load_mN": g["nominal_load_mN"], "n": g["n_valid"]}
-                              for m, g in self.material_values().items()},
-                "groups": groups, "indents": [r.row() for r in self.indents],
-                "files": [str(f) for f in self.files], "flags": [f.to_dict() for f in self.flags]}
-
-    def tables(self) -> dict[str, pd.DataFrame]:
-        rows = []
-        for g in self.groups():
-            rows.append({"material": g["material"], "nominal_load_mN": g["nominal_load_mN"], "n_indents": g["n_indents"],
-                         "n_valid": g["n_valid"], "E_GPa": g["E_GPa"]["mean"], "E_sd_GPa": g["E_GPa"]["sd"],
-                         "E_cv": g["E_GPa"]["cv"], "H_GPa": g["H_GPa"]["mean"], "H_sd_GPa": g["H_GPa"]["sd"],
-                         "H_cv": g["H_GPa"]["cv"], "E_over_H": g["E_over_H"]})
-        return {"indentation_indents": pd.DataFrame([r.row() for r in self.indents]),
-                "indentation_summary": pd.DataFrame(rows)}
-
-    def table_2_5(self) -> pd.DataFrame:
-        mv = self.material_values()
-        return pd.DataFrame({"": ["E [GPa]", "H [GPa]", "max load [mN]", "indents"],
-                             **{m: [table_2_5_text(g["E_GPa"]["mean"], g["E_GPa"]["cv"]),
-                                    table_2_5_text(g["H_GPa"]["mean"], g["H_GPa"]["cv"]),
-                                    f"{g['nominal_load_mN']:g}", f"{g['n_valid']} of {g['n_indents']}"]
-                                for m, g in mv.items()}})
-
-    def figures(self) -> dict:
-        import matplotlib.pyplot as plt
-
-        figs = {}
-        mats = sorted({r.material for r in self.indents})
-        for mat in mats:
-            fig, ax = plt.subplots(figsize=(6.0, 4.2))
-            for r, c in zip(self.indents, self.curves):
-                if r.material != mat:
-                    continue
-                style = "-" if r.valid else ":"
-                line, = ax.plot(c.depth_m * 1e9, c.load_N * 1e3, style, lw=0.9,
-                                label=f"{r.name} ({r.nominal_load_N * 1e3:g} mN)" + ("" if r.valid else " excl."))
-                if r.fit is not None:
-                    hh = np.linspace(max(r.fit.h_f, 0) + 1e-12, r.h_max, 60)
-                    ax.plot(hh * 1e9, r.fit.alpha * (hh - r.fit.h_f) ** r.fit.m * 1e3, "--", color="k", lw=0.6)
-            ax.set_xlabel("depth h [nm]")
-            ax.set_ylabel("load F [mN]")
-            ax.set_title(f"{mat}: load-displacement curves (dashed: power-law unloading fits)")
-            if len(ax.lines) <= 24:
-                ax.legend(fontsize=6, ncol=2)
-            figs[f"indentation_curves_{mat}"] = fig
-        if self.indents:
-            fig, axs = plt.subplots(1, 2, figsize=(7.5, 3.4))
-            for k, (attr, lab) in enumerate((("E", "E [GPa]"), ("H", "H [GPa]"))):
-                for j, mat in enumerate(mats):
-                    vals = [getattr(r, attr) / 1e9 for r in self.indents if r.material == mat and r.valid]
-                    axs[k].plot(np.full(len(vals), j) + np.linspace(-0.1, 0.1, max(len(vals), 1))[: len(vals)],
-                                vals, "o", ms=4)
-                    if vals:
-                        axs[k].errorbar(j + 0.25, np.mean(vals), yerr=np.std(vals, ddof=1) if len(vals) > 1 else 0,
-                                        fmt="s", color="k", capsize=3)
-                axs[k].set_xticks(range(len(mats)), mats)
-                axs[k].set_xlabel("material [-]")
-                axs[k].set_ylabel(lab)
-            fig.suptitle("Valid indents (square: mean ± SD)")
-            fig.tight_layout()
-            figs["indentation_E_H"] = fig
-        return figs
-
-    def report_sections(self) -> list:
-        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
-
-        s = {**DEFAULT_SETTINGS, **self.settings}
-        blocks = [
-            Paragraph("Each unloading branch is fitted with the Oliver-Pharr power law F = α (h − h_f)^m between "
-                      f"{s['fit_lower'] * 100:.0f} % and {s['fit_upper'] * 100:.0f} % of F_max; S is its slope at "
-                      f"h_max. Contact depth h_c = h_max − ε F_max/S with ε = {s['epsilon']:g}. Settings: "
-                      f"k_ind = {s['k_ind']:g}, E_ind = {s['E_ind_GPa']:g} GPa, ν_ind = {s['nu_ind']:g}, "
-                      f"ν = {s['nu']:g}, β = {s['beta']:g} (the thesis gives none of these; see docs/decisions.md)."),
-            Equation("S = dF/dh |h_max = m α (h_max − h_f)^(m−1)", ""),
-            Equation("E_r = (√π / 2) · S / √A", "2-1"),
-            Equation("A = k_ind · h_c²", "2-2"),
-            Equation("1/E_r = (1 − ν²)/E + (1 − ν_ind²)/E_ind", "2-3"),
-            Equation("H = F_max / A", "2-4"),
-            Table("Young's modulus and hardness by nano-indentation (format of Table 2-5; CV over valid indents)",
-                  self.table_2_5()),
-            Table("Every maximum load (valid indents; the material value uses the reference load "
-                  f"{s['reference_load_mN']} mN)", self.tables()["indentation_summary"][
-                ["material", "nominal_load_mN", "n_indents", "n_valid", "E_GPa", "E_cv", "H_GPa", "H_cv",
-                 "E_over_H"]].round(3)),
-            Table("Per-indent results (fit SE: from the unloading fit's stiffness error only)",
-                  pd.DataFrame([r.row() for r in self.indents])[
-                ["material", "indent", "nominal_load_mN", "h_max_nm", "S_N_m", "h_c_nm", "E_GPa", "E_fit_se_GPa",
-                 "H_GPa", "H_fit_se_GPa", "m", "valid", "reasons"]].round(3)),
-        ]
-        n_bad = sum(not r.valid for r in self.indents)
-        if n_bad:
-            blocks.append(Paragraph(f"{n_bad} indent(s) excluded from the means (negative unloading slope, pop-in or "
-                                    "failed fit); see the flags page."))
-        for name, fig in self.figures().items():
-            blocks.append(Figure(name.replace("_", " "), fig))
-        return [Section("Nano-indentation (Oliver-Pharr)", blocks)]
-
-    def report(self) -> str:
-        s = {**DEFAULT_SETTINGS, **self.settings}
-        n_ok = sum(r.valid for r in self.indents)
-        lines = ["[[indentation reduction: Oliver-Pharr]]",
-                 f"    files: {len(self.files)}   indents: {len(self.indents)} ({n_ok} valid)",
-                 f"    k_ind = {s['k_ind']:g}, epsilon = {s['epsilon']:g}, beta = {s['beta']:g}, "
-                 f"E_ind = {s['E_ind_GPa']:g} GPa, nu_ind = {s['nu_ind']:g}, nu = {s['nu']:g}",
-                 "[[Table 2-5: material values]]"]
-        for m, g in self.material_values().items():
-            lines.append(f"    {m:<10} E = {table_2_5_text(g['E_GPa']['mean'], g['E_GPa']['cv'])} GPa   "
-                         f"H = {table_2_5_text(g['H_GPa']['mean'], g['H_GPa']['cv'], 2)} GPa   "
-                         f"E/H = {g['E_over_H']:.1f}   at {g['nominal_load_mN']:g} mN, "
-                         f"{g['n_valid']} of {g['n_indents']} indents")
-        lines.append("[[all loads]]")
-        for g in self.groups():
-            lines.append(f"    {g['material']:<10} {g['nominal_load_mN']:>6g} mN  {g['n_valid']:>3} of "
-                         f"{g['n_indents']:<3} valid  E = {g['E_GPa']['mean']:.4g} GPa  H = {g['H_GPa']['mean']:.4g} GPa")
-        if self.flags:
-            lines.append("[[flags]]")
-            lines += [f"    {f}" for f in self.flags]
-        return "\n".join(lines)
-
-    def summary_rows(self) -> list[dict]:
-        return [{"material": m, "condition": f"{g['nominal_load_mN']:g} mN max load",
-                 "n": g["n_valid"], "E_GPa": g["E_GPa"]["mean"], "E_cv": g["E_GPa"]["cv"],
-                 "H_GPa": g["H_GPa"]["mean"], "H_cv": g["H_GPa"]["cv"]} for m, g in self.material_values().items()]
+def group_statistics(indents: list[IndentResult]) -> list[dict]:
+    """Mean and CV of E, H and E_r over the valid indents of every (material, nominal maximum load) group."""
+    out = []
+    keys = sorted({(r.material, round(r.nominal_load_N * 1e3, 3)) for r in indents})
+    for mat, load_mN in keys:
+        members = [r for r in indents if r.material == mat and round(r.nominal_load_N * 1e3, 3) == load_mN]
+        ok = [r for r in members if r.valid]
+        E = mean_cv([r.E / 1e9 for r in ok])
+        H = mean_cv([r.H / 1e9 for r in ok])
+        out.append({"material": mat, "nominal_load_mN": load_mN, "n_indents": len(members), "n_valid": len(ok),
+                    "E_GPa": E, "H_GPa": H,
+                    "E_r_GPa": mean_cv([r.E_r / 1e9 for r in ok]),
+                    "E_over_H": E["mean"] / H["mean"] if H["n"] and H["mean"] else float("nan"),
+                    "indents": [r.name for r in ok]})
+    return out
 
 
-def reduce_indentation(path: str | Path, **settings) -> IndentationResult:
-    """Read every load-displacement export under ``path`` and run the Oliver-Pharr analysis on each.
-
-    Settings (see :data:`DEFAULT_SETTINGS`): ``k_ind``, ``epsilon``, ``beta``, ``E_ind_GPa``, ``nu_ind``, ``nu``,
-    fit range, pop-in detection, ``exclude_pop_ins``, ``reference_load_mN``; plus ``instrument_max_load_mN``.
-    """
-    from labreduce.readers.indentation import DEFAULT_INSTRUMENT_MAX_LOAD_N, read_indentation
-
-    # `labreduce run --set` passes one settings dict to every kind: note, do not refuse, the others' settings
-    s, unknown = merge_settings(settings, DEFAULT_SETTINGS, "indentation",
-                                known=set(DEFAULT_SETTINGS) | {"instrument_max_load_mN"})
-    for k in ("k_ind", "epsilon", "beta", "E_ind_GPa"):
-        if not (isinstance(s[k], (int, float)) and s[k] > 0):
-            raise InputError("indentation setting must be a positive number", field=k, got=s[k])
-    for k in ("nu", "nu_ind"):
-        if not (isinstance(s[k], (int, float)) and -1 < s[k] < 0.5):
-            raise InputError("Poisson ratio out of range", field=k, expected="-1 < nu < 0.5", got=s[k])
-    max_load = float(s.pop("instrument_max_load_mN", DEFAULT_INSTRUMENT_MAX_LOAD_N * 1e3)) / 1e3
-    curves = read_indentation(path, instrument_max_load_N=max_load)
-    result = IndentationResult(kind="indentation", settings={**s, "instrument_max_load_mN": max_load * 1e3},
-                               flags=unknown)
-    seen = set()
-    for c in curves:
-        if c.file not in seen:
-            result.files.append(Path(c.file))
-            seen.add(c.file)
-        result.flags.extend(c.flags)
-        r, fl = analyse_curve(c, s)
-        result.indents.append(r)
-        result.curves.append(c)
-        result.flags.extend(fl)
-    return result
+def material_groups(groups: list[dict], reference_load_mN: float | None) -> dict[str, dict]:
+    """Per material the group that gives the material's E and H: the reference load (25 mN, as the thesis) when
+    it has valid indents, else the load with most valid indents."""
+    by_mat: dict[str, dict] = {}
+    for g in groups:
+        if g["n_valid"] == 0:
+            continue
+        cur = by_mat.get(g["material"])
+        is_ref = reference_load_mN is not None and abs(g["nominal_load_mN"] - float(reference_load_mN)) < 1e-6
+        if cur is None or is_ref or (not cur.get("_ref") and g["n_valid"] > cur["n_valid"]):
+            by_mat[g["material"]] = {**g, "_ref": is_ref}
+    return {k: {kk: vv for kk, vv in v.items() if kk != "_ref"} for k, v in by_mat.items()}

@@ -1,15 +1,19 @@
-"""Materials registry: per-material properties measured by the characterisation reductions, with provenance.
+"""Materials registry: per-material properties measured by the characterisation kinds, with provenance.
 
 Other reductions and the kernel files look the particle density ρ_p, hardness H and Young's modulus E up here instead
 of having them typed a second time into a ``materials`` sheet::
 
-    from labreduce.campaign.materials import load_materials
+    from labreduce.kinds.materials import load_materials
     mats = load_materials("raw_data")          # reduces raw_data/characterisation/{porosimetry,indentation,edx}
     rho_p = mats["F-CLC"].value("density")     # kg/m³ (envelope density, mercury porosimetry)
     mats["F-CLC"].properties["hardness"]       # {"value": ..., "unit": "Pa", "cv": ..., "n": ..., "source": ...}
 
 Every property carries where it came from: the reduction, the method, the raw files and their SHA-256, n and CV.
 Values are SI (kg/m³, Pa, dimensionless).
+
+A shared module of the kinds layer, not a kind: it imports no kind package. The kinds that measure material
+properties say so in the registry (``ExperimentKind.extra["measures_materials"]``) and their results give them
+(``result.material_properties()``, duck-typed), each built with :func:`property_record`.
 """
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+
+from labreduce.kinds.registry import ExperimentKind, discover
 
 #: property name -> (unit, description)
 PROPERTIES = {
@@ -64,81 +70,47 @@ class MaterialRecord:
         return row
 
 
-def _prop(stat: dict, scale: float, unit: str, source: str, method: str, files: dict, notes: str = "") -> dict:
+def property_record(stat: dict, scale: float, unit: str, source: str, method: str, files: dict,
+                    notes: str = "") -> dict:
+    """One measured property: the mean of ``stat`` (:func:`labreduce.core.stats.mean_cv`) and its SD times
+    ``scale`` (to SI ``unit``), CV and n, with the reduction kind (``source``), ``method``, ``files``
+    {path: sha256} and ``notes``."""
     return {"value": stat["mean"] * scale, "unit": unit, "sd": stat["sd"] * scale, "cv": stat["cv"], "n": stat["n"],
             "source": source, "method": method, "files": files, "notes": notes}
 
 
+def material_kinds() -> list[ExperimentKind]:
+    """The registered kinds whose results measure material properties, in report order."""
+    return [k for k in discover().values() if k.extra.get("measures_materials")]
+
+
 def materials_from_results(results) -> dict[str, MaterialRecord]:
     """Build the registry from already-reduced results (``[(kind, result)]`` as ``run_campaign`` holds them, or a
-    list of results)."""
-    from labreduce.core.io import sha256
-    from labreduce.kinds.edx.reduction import EdxResult
-    from labreduce.kinds.indentation.reduction import IndentationResult
-    from labreduce.kinds.porosimetry.reduction import PorosimetryResult
-
+    list of results): every result's ``material_properties()``, in the order given; sorted by material."""
     out: dict[str, MaterialRecord] = {}
-
-    def rec(name: str) -> MaterialRecord:
-        return out.setdefault(name, MaterialRecord(name))
-
     for item in results:
         res = item[1] if isinstance(item, tuple) else item
-        if isinstance(res, PorosimetryResult):
-            for mat, v in res.material_values().items():
-                files = {str(f): sha256(f) for f in sorted(set(res.runs.loc[res.runs.material == mat, "file"]))}
-                method = "mercury intrusion porosimetry"
-                r = rec(mat)
-                r.properties["density"] = _prop(v["envelope_density_kg_m3"], 1.0, "kg/m^3", "porosimetry",
-                                                method + ", envelope density", files)
-                r.properties["skeletal_density"] = _prop(v["skeletal_density_kg_m3"], 1.0, "kg/m^3", "porosimetry",
-                                                         method, files)
-                if pd.notna(v["bulk_density_kg_m3"]["mean"]):
-                    r.properties["bulk_density"] = _prop(v["bulk_density_kg_m3"], 1.0, "kg/m^3", "porosimetry",
-                                                         method, files)
-                r.properties["porosity"] = _prop(v["porosity"], 1.0, "", "porosimetry", method, files)
-        elif isinstance(res, IndentationResult):
-            s = res.settings
-            for mat, g in res.material_values().items():
-                used = [i for i in res.indents if i.material == mat and i.name in g["indents"]
-                        and abs(i.nominal_load_N * 1e3 - g["nominal_load_mN"]) < 1e-6]
-                files = {f: sha256(f) for f in sorted({i.file for i in used})}
-                method = (f"nano-indentation, Oliver-Pharr, {g['nominal_load_mN']:g} mN, k_ind={s.get('k_ind')}, "
-                          f"E_ind={s.get('E_ind_GPa')} GPa, nu_ind={s.get('nu_ind')}, nu={s.get('nu')}")
-                r = rec(mat)
-                note = f"{g['n_valid']} valid of {g['n_indents']} indents"
-                r.properties["hardness"] = _prop(g["H_GPa"], 1e9, "Pa", "indentation", method, files, note)
-                r.properties["youngs_modulus"] = _prop(g["E_GPa"], 1e9, "Pa", "indentation", method, files, note)
-                r.properties["reduced_modulus"] = _prop(g["E_r_GPa"], 1e9, "Pa", "indentation", method, files, note)
-        elif isinstance(res, EdxResult):
-            for mat, v in res.material_values().items():
-                files = {str(f): sha256(f) for f in sorted(set(res.spectra.loc[res.spectra.material == mat, "file"]))}
-                st = v["mn_o_mean_of_ratios"] if v["mn_o_definition"] == "mean_of_ratios" else \
-                    {"mean": v["mn_o_ratio_of_means"], "sd": float("nan"), "cv": float("nan"), "n": v["n_spectra"]}
-                rec(mat).properties["mn_o_ratio"] = _prop(st, 1.0, "", "edx", f"EDX, {v['mn_o_definition']}", files,
-                                                          f"nearest oxide {v['nearest_oxide']}")
+        props = getattr(res, "material_properties", None)
+        for mat, found in (props() if callable(props) else {}).items():
+            out.setdefault(mat, MaterialRecord(mat)).properties.update(found)
     return dict(sorted(out.items()))
 
 
 def load_materials(campaign_dir: str | Path, settings: dict | None = None) -> dict[str, MaterialRecord]:
-    """Reduce ``campaign_dir/characterisation/{porosimetry,indentation,edx}`` (those present) into the registry.
+    """Reduce the characterisation folders of ``campaign_dir`` (``characterisation/{porosimetry,indentation,edx}``,
+    those present) into the registry.
 
     ``campaign_dir`` may also be the ``characterisation`` folder itself. ``settings`` maps a kind name to its
     reduction settings. Returns ``{material: MaterialRecord}`` (empty when nothing is there).
     """
-    from labreduce.kinds.edx.reduction import reduce_edx
-    from labreduce.kinds.indentation.reduction import reduce_indentation
-    from labreduce.kinds.porosimetry.reduction import reduce_porosimetry
-
     base = Path(campaign_dir)
-    if (base / "characterisation").is_dir():
-        base = base / "characterisation"
     settings = settings or {}
     results = []
-    for name, fn in (("porosimetry", reduce_porosimetry), ("indentation", reduce_indentation), ("edx", reduce_edx)):
-        d = base / name
-        if d.is_dir():
-            results.append(fn(d, **settings.get(name, {})))
+    for kind in material_kinds():
+        # the kind's folder in the campaign, or its last part when given the characterisation folder itself
+        d = next((c for c in (base / kind.dirname, base / Path(kind.dirname).name) if c.is_dir()), None)
+        if d is not None:
+            results.append(kind.reduce(d, **settings.get(kind.name, {})))
     return materials_from_results(results)
 
 
