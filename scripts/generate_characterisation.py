@@ -24,9 +24,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import openpyxl
 import pandas as pd
 
-from labreduce.core.io import write_text
+from labreduce.core.io import atomic_path, write_text
 from labreduce.kinds.indentation.reduction import forward_indent
 
 SEED = 20190701
@@ -123,10 +124,6 @@ def generate_indentation(out: Path, rng) -> None:
     for i in range(3):
         sheets[f"E-CLC-25mN-P{i + 1:02d}"] = indent_curve(rng, 41.4e9, 2.9e9, 25e-3, 1.35,
                                                          pop_in=(rng.uniform(8e-3, 18e-3), 150e-9))
-    import openpyxl
-
-    from labreduce.core.io import atomic_path
-
     wb = openpyxl.Workbook()
     wb.remove(wb.active)
     for name, df in sheets.items():

@@ -17,13 +17,18 @@ import sys
 import tempfile
 from pathlib import Path
 
+import matplotlib
+
+matplotlib.use("Agg")
+
+from labreduce import kinds  # noqa: E402
+from labreduce.campaign.report import render_campaign_reports  # noqa: E402
+from labreduce.reports.checks import blank_pages, pdf_text  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[1]
 
 
 def render(campaign: Path, out: Path) -> list[Path]:
-    from labreduce import kinds
-    from labreduce.campaign.report import render_campaign_reports
-
     results = [(kind, kind.reduce(folder)) for kind, folder in kinds.find_in_campaign(campaign)]
     return render_campaign_reports(campaign, results, out)
 
@@ -36,12 +41,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     os.environ.setdefault("SOURCE_DATE_EPOCH", "1577836800")
     os.environ.setdefault("LABREDUCE_NO_PROGRESS", "1")
-    import matplotlib
-
-    matplotlib.use("Agg")
     if a.check:
-        from labreduce.reports.checks import pdf_text
-
         with tempfile.TemporaryDirectory() as tmp:
             new = render(a.campaign, Path(tmp))
             stale = [q.name for q in new
@@ -58,8 +58,6 @@ def main(argv=None) -> int:
     for old in a.out.glob("*.pdf"):
         if old.name not in keep:
             old.unlink()  # a kind that no longer exists
-    from labreduce.reports.checks import blank_pages, pdf_text
-
     for q in written:
         text = pdf_text(q)
         problems = text.count("names no unit") + text.count("has no label")
