@@ -71,3 +71,35 @@ def test_run_picks_up_characterisation_folders(campaign, tmp_path, capsys, monke
     mats = json.loads((out / "materials.json").read_text())
     assert mats["F-CLC"]["properties"]["density"]["value"] == pytest.approx(3300, abs=0.1)
     assert doc["materials"]["names"] == ["E-CLC", "F-CLC"]
+
+
+def test_registry_asks_each_result_for_its_properties():
+    """The registry imports no kind: any result with ``material_properties()`` contributes (duck-typed), later
+    results add to a material's record, results without the method contribute nothing."""
+    from labreduce.kinds.materials import material_kinds, materials_from_results, property_record
+
+    class Measured:
+        def material_properties(self):
+            stat = {"mean": 2.5, "sd": 0.1, "cv": 0.04, "n": 3}
+            return {"Z": {"density": property_record(stat, 1000.0, "kg/m^3", "fake", "test", {})}}
+
+    class Other:
+        def material_properties(self):
+            return {"Z": {"hardness": property_record({"mean": 3.0, "sd": 0.0, "cv": 0.0, "n": 1}, 1e9, "Pa",
+                                                      "fake", "test", {})}}
+
+    mats = materials_from_results([("kind", Measured()), Other(), object()])
+    assert list(mats) == ["Z"]
+    assert mats["Z"].value("density") == 2500.0 and mats["Z"].properties["density"]["sd"] == 100.0
+    assert mats["Z"].value("hardness") == 3e9
+    assert [k.name for k in material_kinds()] == ["porosimetry", "indentation", "edx"]
+
+
+def test_campaign_hooks_run_in_their_order():
+    """Materials first, the kernel export next, the summary PDF last (it lists the exported kernels): the keys of
+    the campaign's summary.json follow this order, so it is part of the byte-identical output."""
+    from labreduce.campaign.hooks import all_hooks
+
+    names = [h.__name__ for h in all_hooks()]
+    assert names[0] == "write_materials" and names[1] == "write_campaign_kernels"
+    assert names[-1] == "write_campaign_summary"

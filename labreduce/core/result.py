@@ -40,8 +40,8 @@ class ReductionResult:
     Subclasses are dataclasses that add their own fields (all with defaults) after ``kind``, ``files`` (raw
     inputs), ``flags`` and ``settings`` (the settings used), and override :meth:`to_json`, :meth:`tables`,
     :meth:`figures`, :meth:`report_sections`; optionally :meth:`summary_rows` (campaign summary table),
-    :meth:`kernels` (entries for the kernel file), :meth:`material_properties` (entries for the materials registry,
-    :mod:`labreduce.kinds.materials`) and :meth:`report` (plain text).
+    :meth:`kernels` (entries for the kernel file), :meth:`parameters`, :meth:`material_properties` (entries for
+    the materials registry, :mod:`labreduce.kinds.materials`) and :meth:`report` (plain text).
     """
 
     kind: str
@@ -67,6 +67,11 @@ class ReductionResult:
 
     def kernels(self) -> list[dict]:
         return []
+
+    def parameters(self) -> dict[str, dict]:
+        """The fitted or derived numbers (lmfit's ``params``): ``{name: {"value", "stderr", "unit", ...}}``;
+        empty unless a kind gives them."""
+        return {}
 
     def material_properties(self) -> dict[str, dict[str, dict]]:
         """Measured material properties, ``{material: {property: record}}`` (see
