@@ -138,9 +138,9 @@ def _run(args, cfg) -> int:
 def cmd_validate(args) -> int:
     from labreduce.kinds.jet.validation import validate
 
-    from labreduce.kinds.jet.validation import _history_material
+    from labreduce.kinds.jet.validation import history_material
 
-    k, ks, src = _kernels(args, material=_history_material(args.history))
+    k, ks, src = _kernels(args, material=history_material(args.history))
     if k is None:
         from labreduce.pbm.kernels import thesis_kernels
 

@@ -19,6 +19,7 @@ from scipy.special import gammaln
 
 from labreduce.core.errors import InputError
 from labreduce.kernels.types import canonical_input
+from labreduce.physics import jet as fj
 
 
 class KernelValidityWarning(UserWarning):
@@ -77,12 +78,14 @@ def single_particle_v0(p: Mapping[str, float], d_p, rho_p, theta=math.pi / 2):
 # ------------------------------------------------------------------------------------------------------- jet
 
 def jet_group(p: Mapping[str, float], u_jet, d_or, n_or=1.0, rho_p=None):
-    """Jet unification group (αH/K_c²) n_or ρ_p u_jet^x d_or^y [m^(3-y)... in SI; Ṙ_jet = c_jet X − b_jet]."""
-    return _out(p["alpha_H_Kc2"] * n_or * rho_p * _arr(u_jet) ** p["x"] * _arr(d_or) ** p["y"])
+    """Jet unification group X = (αH/K_c²) n_or ρ_p u_jet^x d_or^y (Eq 5-25,
+    :func:`labreduce.physics.jet.unification_group`); Ṙ_jet = c_jet X − b_jet."""
+    return _out(fj.unification_group(p["alpha_H_Kc2"], rho_p, _arr(u_jet), _arr(d_or), p["x"], p["y"], n_or))
 
 
 def jet_rate(p: Mapping[str, float], u_jet, d_or, n_or=1.0, rho_p=None, form: str = "line", clip: bool = True):
-    """Normalised jet attrition rate Ṙ_jet = (αH/K_c²) c_jet n_or ρ_p u_jet^x d_or^y − b_jet [1/s] (Eq 5-25/6-43).
+    """Normalised jet attrition rate Ṙ_jet = (αH/K_c²) c_jet n_or ρ_p u_jet^x d_or^y − b_jet [1/s] (Eq 5-25/6-43,
+    :func:`labreduce.physics.jet.jet_attrition_rate`).
 
     Parameters
     ----------
@@ -102,38 +105,40 @@ def jet_rate(p: Mapping[str, float], u_jet, d_or, n_or=1.0, rho_p=None, form: st
     clip : bool
         Zero below the transition velocity instead of a negative rate (``form="line"``).
     """
-    X = np.asarray(jet_group(p, u_jet, d_or, n_or, rho_p))
+    if form not in ("line", "gated"):
+        raise ValueError(f"form must be 'line' or 'gated', got {form!r}")
+    R = np.asarray(fj.jet_attrition_rate(p["alpha_H_Kc2"], p["c_jet"], rho_p, _arr(u_jet), _arr(d_or), p["x"],
+                                         p["y"], n_or, b_jet=p["b_jet"] if form == "line" else 0.0))
     if form == "line":
-        R = p["c_jet"] * X - p["b_jet"]
         return _out(np.maximum(R, 0.0) if clip else R)
-    if form == "gated":
-        u0 = np.asarray(jet_u0(p, d_or, n_or, rho_p))
-        return _out(np.where(np.asarray(_arr(u_jet)) > u0, p["c_jet"] * X, 0.0))
-    raise ValueError(f"form must be 'line' or 'gated', got {form!r}")
+    u0 = np.asarray(jet_u0(p, d_or, n_or, rho_p))
+    return _out(np.where(np.asarray(_arr(u_jet)) > u0, R, 0.0))
 
 
 def jet_u0(p: Mapping[str, float], d_or, n_or=1.0, rho_p=None):
-    """Jet transition velocity u_jet0 = (b_jet / ((αH/K_c²) c_jet n_or ρ_p d_or^y))^(1/x) [m/s] (Ch. 5, §5.4)."""
+    """Jet transition velocity u_jet0 [m/s] (Ch. 5, §5.4; :func:`labreduce.physics.jet.jet_transition_velocity`);
+    0 when the kernel has no threshold term (b_jet <= 0)."""
     if p["b_jet"] <= 0:
         return _out(np.zeros(np.shape(_arr(d_or))))
-    return _out((p["b_jet"] / (p["alpha_H_Kc2"] * p["c_jet"] * n_or * rho_p * _arr(d_or) ** p["y"]))
-                ** (1.0 / p["x"]))
+    return _out(fj.jet_transition_velocity(p["alpha_H_Kc2"], p["c_jet"], p["b_jet"], rho_p, _arr(d_or), p["x"],
+                                           p["y"], n_or))
 
 
 # ---------------------------------------------------------------------------------------------- bubbling bed
 
 def bubbling_bed_rate(p: Mapping[str, float], u_sup, u_mf, clip: bool = True):
-    """Normalised bubbling-bed attrition rate, linear in the excess gas velocity [1/s] (Eq 6-54).
+    """Normalised bubbling-bed attrition rate, linear in the excess gas velocity [1/s] (Eq 6-54,
+    :func:`labreduce.physics.jet.bubbling_bed_rate`).
 
-    Ṙ_bb = (αH/K_c²) c_bb (u_sup − u_mf) when the kernel has ``c_bb``; otherwise, from a measured steady rate,
-    Ṙ_bb = R_bb (u_sup − u_mf) / (u_sup_ref − u_mf_ref) (the same linear law through the measured point; Merrick &
-    Highley 1974, Eq 5-3). ``clip``: zero below minimum fluidisation.
+    Ṙ_bb = (αH/K_c²) c_bb (u_sup − u_mf) when the kernel has ``c_bb``; otherwise, from a measured steady rate, the
+    same linear law through the measured point, c_bb = R_bb / ((αH/K_c²)(u_sup_ref − u_mf_ref)) (Merrick & Highley
+    1974, Eq 5-3). ``clip``: zero below minimum fluidisation.
     """
-    excess = _arr(u_sup) - _arr(u_mf)
     if "c_bb" in p and "alpha_H_Kc2" in p:
-        R = p["alpha_H_Kc2"] * p["c_bb"] * excess
-    else:
-        R = p["R_bb"] * excess / (p["u_sup_ref"] - p["u_mf_ref"])
+        R = fj.bubbling_bed_rate(p["alpha_H_Kc2"], p["c_bb"], _arr(u_sup), _arr(u_mf))
+    else:  # the measured point alone: αH/K_c² cancels (unit breakability)
+        R = fj.bubbling_bed_rate(1.0, fj.bubbling_bed_constant(p["R_bb"], 1.0, p["u_sup_ref"], p["u_mf_ref"]),
+                                 _arr(u_sup), _arr(u_mf))
     return _out(np.maximum(R, 0.0) if clip else R)
 
 

@@ -23,6 +23,7 @@ from scipy import optimize, stats
 
 from labreduce.physics import fluidisation as fl
 from labreduce.physics import cyclone as cy
+from labreduce.physics import jet as fj
 
 G_PBM = 9.8  # m s^-2, Tables 6-2/6-4
 
@@ -69,28 +70,28 @@ def min_mother_size_cyclone(k, rho_p: float, u_cyc_in: float, L_over_Lmax: float
 
 
 def jet_transition_velocity(k, rho_p: float, d_or: float, n_or: int = 1) -> float:
-    """u_jet,0 where the jet line crosses zero: (b_jet / (αH/K_c² c_jet n_or ρ_p d_or^y))^(1/x) [m/s].
-
-    13.5 m/s at d_or = 5 mm for the thesis constants (Table 5-5)."""
-    slope = k.alpha_H_Kc2 * k.c_jet * n_or * rho_p * d_or ** k.y_jet
-    if slope <= 0:
+    """u_jet,0 where the jet line crosses zero [m/s] (:func:`labreduce.physics.jet.jet_transition_velocity`);
+    ∞ when the line has no positive slope. 13.5 m/s at d_or = 5 mm for the thesis constants (Table 5-5)."""
+    if k.alpha_H_Kc2 * k.c_jet * n_or * rho_p <= 0 or d_or <= 0:
         return math.inf
-    return (k.b_jet / slope) ** (1.0 / k.x_jet)
+    return fj.jet_transition_velocity(k.alpha_H_Kc2, k.c_jet, k.b_jet, rho_p, d_or, k.x_jet, k.y_jet, n_or)
 
 
 def jet_rate(k, rho_p: float, u_jet: float, d_or: float, n_or: int = 1, subtract_intercept: bool = False) -> float:
-    """Normalised jet attrition rate Ṙ_jet [s⁻¹] (Eq 6-43), zero at or below u_jet,0.
+    """Normalised jet attrition rate Ṙ_jet [s⁻¹] (Eq 6-43, :func:`labreduce.physics.jet.jet_attrition_rate`),
+    zero at or below u_jet,0.
 
     With ``subtract_intercept`` the fitted line minus b_jet; otherwise Eq 6-43 as printed (gated)."""
-    r = k.alpha_H_Kc2 * k.c_jet * n_or * rho_p * max(u_jet, 0.0) ** k.x_jet * d_or ** k.y_jet
+    r = fj.jet_attrition_rate(k.alpha_H_Kc2, k.c_jet, rho_p, max(u_jet, 0.0), d_or, k.x_jet, k.y_jet, n_or)
     if r <= k.b_jet:
         return 0.0
     return r - k.b_jet if subtract_intercept else r
 
 
 def bubbling_bed_rate(k, u_sup: float, u_mf: float) -> float:
-    """Normalised bubbling-bed attrition rate Ṙ_bb = αH/K_c² c_bb (u_sup − u_mf) [s⁻¹] (Eq 6-54), ≥ 0."""
-    return k.alpha_H_Kc2 * k.c_bb * max(u_sup - u_mf, 0.0)
+    """Normalised bubbling-bed attrition rate Ṙ_bb [s⁻¹] (Eq 6-54, :func:`labreduce.physics.jet.bubbling_bed_rate`),
+    ≥ 0."""
+    return fj.bubbling_bed_rate(k.alpha_H_Kc2, k.c_bb, max(u_sup, u_mf), u_mf)  # no attrition below u_mf
 
 
 # ------------------------------------------------------------------------------------------------ bed hydrodynamics

@@ -4,16 +4,17 @@ one: errors of Eq 6-77 on d_av and d_Saut, and the whole-curve measure max |ΔQ3
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from labreduce.core.errors import InputError
-from labreduce.pbm import cases
-from labreduce.pbm.model import build, read_psd_csv, rebin_fractions, run
+from labreduce.kinds.jet import figures, report
+from labreduce.kinds.jet.schema import read_jet_workbook
+from labreduce.pbm import cases, parse, run_config
+from labreduce.pbm.model import read_psd_csv, rebin_fractions
+from labreduce.physics import fluidisation as fl
+
+POROUS_D_OR_M = 0.005  # orifice size the PBM is given for porous-base segments (u_jet = 0: no jet flow)
 
 
 def relative_error_percent(d_exp: float, d_sim: float) -> float:
@@ -46,38 +47,22 @@ def max_abs_dq3(x_a, x_b) -> float:
 
 
 def history_from_jet_workbook(path) -> tuple[list[dict], dict]:
-    """Operating history (schedule segments) and set-up of a jet-campaign workbook (sheets weighings, setup,
-    materials of the ``jet`` experiment kind).
+    """Operating history (schedule segments) and set-up of a jet-campaign workbook (read and validated by
+    :func:`labreduce.kinds.jet.schema.read_jet_workbook`).
 
     Each weighing row describes the condition of the interval ending at it (phase porous or jet with u_jet,
     d_or). Consecutive rows with the same condition form a segment; the porous-base flow is the set-up total
     flow minus the jet flow (Table 5-3: Q_pb = Q_tot − Q_jet)."""
-    from labreduce.kinds.jet.kind import SCHEMA
-    from labreduce.readers.workbook import read_workbook
-
-    wb = read_workbook(Path(path), SCHEMA)
-    w = wb.sheets["weighings"].sort_values("timestamp").reset_index(drop=True)
-    s = wb.sheets["setup"].iloc[0]
-    mats = wb.sheets["materials"]
-    mat = mats[mats["material"] == s["material"]]
-    rho_p = float(mat["density_kg_m3"].iloc[0]) if len(mat) else 3300.0
-    d_bed = float(s["d_bed_m"])
-    area = math.pi * d_bed ** 2 / 4
-    q_tot = float(s["q_tot_m3_s"]) if np.isfinite(s["q_tot_m3_s"]) else float(s["u_sup_m_s"]) * area
-    n_or = int(s.get("n_or", 1) or 1)
-    t0 = w["timestamp"].iloc[0]
+    book = read_jet_workbook(path)
+    w, s = book.weighings, book.setup
+    q_tot = s.total_flow()
     segs = []
     prev_t = 0.0
     for i in range(1, len(w)):
         r = w.iloc[i]
-        t = (r["timestamp"] - t0).total_seconds() / 86400.0
-        if r["phase"] == "jet":
-            u = float(r["u_jet_m_s"])
-            d = float(r["d_or_mm"]) * 1e-3
-        else:
-            u, d = 0.0, 0.005
-        q_jet = n_or * u * math.pi * d ** 2 / 4
-        q_pb = max(q_tot - q_jet, 0.0)
+        t = r["t_s"] / 86400.0
+        u, d = (float(r["u_jet"]), float(r["d_or"])) if r["phase"] == "jet" else (0.0, POROUS_D_OR_M)
+        q_pb = max(q_tot - fl.orifice_flow(u, d, s.n_or), 0.0)
         key = (u, d, round(q_pb, 12))
         if segs and segs[-1]["_key"] == key:
             segs[-1]["t_end_days"] = t
@@ -86,13 +71,9 @@ def history_from_jet_workbook(path) -> tuple[list[dict], dict]:
         prev_t = t
     for sg in segs:
         sg.pop("_key")
-    setup = {"m_bed0_kg": float(s["m_bed0_kg"]), "d_bed_m": d_bed, "h_tot_m": float(s["h_tot_m"]),
-             "T_K": float(s["T_C"]) + 273.15, "P_Pa": float(s["P_Pa"]), "gas": str(s["gas"]), "n_or": n_or,
-             "rho_p": rho_p, "material": str(s["material"]), "q_tot_m3_s": q_tot,
-             "t_days": segs[-1]["t_end_days"] if segs else 0.0}
-    if not segs:
-        raise InputError("the weighings sheet needs at least two rows to give a history", file=path,
-                         sheet="weighings")
+    setup = {"m_bed0_kg": s.m_bed0, "d_bed_m": s.d_bed, "h_tot_m": s.h_tot, "T_K": s.T, "P_Pa": s.P, "gas": s.gas,
+             "n_or": s.n_or, "rho_p": s.rho_p, "material": s.material, "q_tot_m3_s": q_tot,
+             "t_days": segs[-1]["t_end_days"]}
     return segs, setup
 
 
@@ -136,47 +117,12 @@ class ValidationResult:
                 f"  mass balance relative error {self.run.mass_balance_rel_error:.1e}")
 
     def figure(self):
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        e = self.edges_um[1:]
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        for x, lab, st in ((self.x_initial, "initial (measured)", ":"), (self.x_final_measured,
-                                                                         "final (measured)", "-"),
-                           (self.x_final_predicted, "final (PBM)", "--")):
-            ax.plot(e, np.cumsum(x) / np.sum(x) * 100, st, label=lab)
-        ax.set_xscale("log")
-        ax.set_xlabel("particle size [um]")
-        ax.set_ylabel("cumulative volume Q3 [%]")
-        er = self.errors
-        ax.set_title(f"e(d_av) {er['e_d_av_percent']:.1f} %, e(d_Saut) {er['e_d_saut_percent']:.1f} %, "
-                     f"max|dQ3| {er['max_abs_dQ3_percent']:.1f} pp", fontsize=9)
-        ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        return fig
+        """Cumulative bed PSDs: initial, measured final and PBM final."""
+        return figures.figure_validation_psd(self)
 
     def report_section(self):
-        """A section for the jet report (labreduce.reports document model)."""
-        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
-
-        e = self.errors
-        df = pd.DataFrame([{"quantity": "d_av [um]", "measured": e["d_av_exp_um"], "PBM": e["d_av_sim_um"],
-                            "e [%]": e["e_d_av_percent"]},
-                           {"quantity": "d_Saut [um]", "measured": e["d_saut_exp_um"], "PBM": e["d_saut_sim_um"],
-                            "e [%]": e["e_d_saut_percent"]},
-                           {"quantity": "max |dQ3| [pp]", "measured": float("nan"), "PBM": float("nan"),
-                            "e [%]": e["max_abs_dQ3_percent"]}])
-        return Section("PBM validation of the kernels (thesis 6.3.1)", [
-            Paragraph(f"The FB population balance model was run over the campaign's operating history "
-                      f"({len(self.history)} segments, {self.run.t_end_s / 86400:.4g} days) from the measured "
-                      f"initial bed PSD on its {len(self.edges_um) - 1} laser-diffraction classes, with the "
-                      f"kernels {self.run.model.kernel_source}."),
-            Equation("e = |d_exp - d_sim| / d_exp x 100", "6-77"),
-            Table("Predicted against measured final bed PSD", df),
-            Figure("Cumulative bed PSD: initial, measured final and PBM final", self.figure())])
+        """A section for the jet report."""
+        return report.validation_section(self)
 
 
 def validate(initial_psd, final_psd, history, kernels=None, *, scheme: str = "fast", dt: float | None = None,
@@ -196,61 +142,13 @@ def validate(initial_psd, final_psd, history, kernels=None, *, scheme: str = "fa
     raw["gas"] = {"name": setup["gas"], "T_K": setup["T_K"], "P_Pa": setup["P_Pa"]}
     raw["units"][0].update({"d_bed": setup["d_bed_m"], "h_tot": setup["h_tot_m"], "n_or": setup["n_or"]})
     raw["schedule"] = segs
-    from labreduce.pbm.config import parse
-
-    cfg = parse(raw)
-    model = build(cfg, kernels, kernel_source=kernel_source)
-    res = run(model, scheme=scheme, dt=dt or (60.0 if scheme == "fast" else 0.5), progress=progress)
+    res = run_config(parse(raw), kernels, scheme=scheme, dt=dt or (60.0 if scheme == "fast" else 0.5),
+                     progress=progress, kernel_source=kernel_source)
     pred = res.bed_m / res.bed_m.sum()
     return ValidationResult(e_i, x_i, x_f, pred, res, segs,
                             {"initial_psd": str(initial_psd), "final_psd": str(final_psd), "history": str(history)})
 
 
-def _history_material(workbook) -> str | None:
+def history_material(workbook) -> str:
     """The material of a jet workbook (its ``setup`` sheet), whose campaign kernels the validation uses."""
-    from labreduce.kinds.jet.kind import SCHEMA
-    from labreduce.readers.workbook import read_workbook
-
-    setup = read_workbook(workbook, SCHEMA).get("setup")
-    return None if setup is None or setup.empty else str(setup["material"].iloc[0])
-
-
-def campaign_hook(campaign, out, results=None, report: bool = True) -> dict | None:
-    """``labreduce run`` hook body (register it with ``labreduce.campaign.run.register_campaign_hook``): when the jet
-    campaign folder has ``bed_psd/initial.csv`` and ``bed_psd/final.csv`` and a jet workbook, run the validation
-    with ``<out>/kernels.json`` (written by the kernels hook) or the thesis Table 6-2 set, and write
-    ``<out>/pbm_validation/`` (validation.json, validation_psd.png, validation_psd.csv)."""
-    from labreduce.core.io import save_figure, write_csv, write_json
-
-    jet = Path(campaign) / "jet"
-    ini, fin = jet / "bed_psd" / "initial.csv", jet / "bed_psd" / "final.csv"
-    books = sorted(p for p in jet.glob("*.xlsx") if not p.name.startswith("~$")) if jet.is_dir() else []
-    if not (ini.is_file() and fin.is_file() and books):
-        return None
-    kernels, src = None, "thesis Table 6-2"
-    kfile = Path(out) / "kernels.json"
-    if kfile.is_file():
-        try:
-            from labreduce import kernels as kmod
-            from labreduce.pbm.kernels import from_kernel_set
-
-            kernels, _ = from_kernel_set(kmod.load(kfile), material=_history_material(books[0]))
-            src = f"campaign kernels ({kfile.name})"
-        except InputError as e:  # campaign kernels unusable for the model: fall back to the thesis set, say so
-            kernels, src = None, f"thesis Table 6-2 (campaign kernels not usable: {e})"
-    if kernels is None:
-        from labreduce.pbm.kernels import thesis_kernels
-
-        kernels = thesis_kernels("table6-2")
-    v = validate(ini, fin, books[0], kernels, scheme="fast", dt=60.0, kernel_source=src)
-    dest = Path(out) / "pbm_validation"
-    dest.mkdir(parents=True, exist_ok=True)
-    doc = v.to_json()
-    doc["run"].pop("wall_s", None)  # a measurement of this machine, not a result: reruns stay identical
-    write_json(dest / "validation.json", doc)
-    save_figure(v.figure(), dest / "validation_psd.png")
-    e = v.edges_um
-    write_csv(dest / "validation_psd.csv", pd.DataFrame({"size_lo_um": e[:-1], "size_hi_um": e[1:],
-                                                         "initial": v.x_initial, "final_measured": v.x_final_measured,
-                                                         "final_pbm": v.x_final_predicted}))
-    return {"pbm_validation": {**v.errors, "path": dest.relative_to(out).as_posix(), "kernels": src}}
+    return read_jet_workbook(workbook).setup.material
