@@ -90,7 +90,7 @@ def _timed(f, *a, **k):
 
 
 def fit_all_jet(R, sigma):
-    from labreduce.kinds.jet.reduction import fit_offset_power_law
+    from labreduce.kinds.jet.fits import fit_offset_power_law
 
     xs = {"u_jet": U, "d_or": D}
     res = {}

@@ -167,7 +167,7 @@ def main(argv=None) -> None:
 
     from labreduce import kinds
     from labreduce.core.errors import InputError
-    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.kinds.jet.schema import SCHEMA, validate_weighings
     from labreduce.readers.psd import read_psd
     from labreduce.readers.workbook import read_workbook
 

@@ -31,7 +31,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from labreduce.kinds.jet.reduction import steady_state_window  # noqa: E402
+from labreduce.kinds.jet.steady import steady_state_window  # noqa: E402
 
 DAY = 86400.0
 R_SS = 5.0e-9  # s⁻¹, a mid-range jet rate of the example campaign (Ṙ_bb + Ṙ_jet at 42.5 m/s, 5 mm)

@@ -20,6 +20,9 @@ from pathlib import Path
 import numpy as np
 from scipy import optimize, stats
 
+from labreduce.kinds.jet.validation import d_saut_um, validate
+from labreduce.pbm import cases
+
 ROOT = Path(__file__).resolve().parents[1]
 SEED = 20190204
 
@@ -40,8 +43,7 @@ def lognormal_fractions(edges_um, median, sigma_g):
 
 
 def initial_psd(edges_um):
-    from labreduce.kinds.jet.validation import d_saut_um
-
+    """The initial bed PSD: coarse and fines log-normal modes mixed to the Sauter diameter 126.1 µm of Table 6-2."""
     s_coarse = math.exp(math.log(341 / 170) / (2 * 1.2816))
     coarse = lognormal_fractions(edges_um, 271.0, s_coarse)
     fines = lognormal_fractions(edges_um, 20.0, 2.0)
@@ -55,9 +57,6 @@ def initial_psd(edges_um):
 
 
 def main() -> int:
-    from labreduce.pbm import cases
-    from labreduce.kinds.jet.validation import validate
-
     edges = np.asarray(cases.validation_edges_um())
     x0, w = initial_psd(edges)
     out = ROOT / "raw_data" / "jet" / "bed_psd"

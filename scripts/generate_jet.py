@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from labreduce.physics.jet import jet_attrition_rate, jet_transition_velocity
+
 SEED = 5
 ALPHA = 2.69e-5  # m2/J, F-CLC washed (Table 3-3)
 RHO_P = 3300.0  # kg/m3 (Table 2-4)
@@ -55,7 +57,7 @@ FILTER_CHANGES_DAY = (40,)  # the sleeve is replaced after the morning weighing 
 
 def jet_rate(u_jet: float, d_or_m: float) -> float:
     """Ṙ_jet of the kernel with its intercept (Eq 5-25 with b_jet), s⁻¹."""
-    return ALPHA * C_JET * RHO_P * u_jet ** X_EXP * d_or_m ** Y_EXP - B_JET
+    return jet_attrition_rate(ALPHA, C_JET, RHO_P, u_jet, d_or_m, X_EXP, Y_EXP, b_jet=B_JET)
 
 
 def steady_rate(phase: str, u: float, d_mm) -> float:
@@ -140,7 +142,7 @@ def simulate(seed: int = SEED):
     truth = {"R_bb_per_s": R_BB, "c_jet": C_JET, "b_jet_per_s": B_JET, "x": X_EXP, "y": Y_EXP,
              "alpha_H_Kc2": ALPHA, "rho_p": RHO_P, "segments": truth_segments,
              "R_jet": {(u, dmm): jet_rate(u, dmm * 1e-3) for ph, u, dmm, _ in SCHEDULE if ph == "jet"},
-             "u_jet0_5mm": (B_JET / (ALPHA * C_JET * RHO_P * 0.005 ** Y_EXP)) ** (1 / X_EXP)}
+             "u_jet0_5mm": jet_transition_velocity(ALPHA, C_JET, B_JET, RHO_P, 0.005, X_EXP, Y_EXP)}
     return df, truth
 
 

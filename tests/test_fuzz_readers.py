@@ -188,7 +188,7 @@ def test_jet_row_order_and_mass_unit(jet_book, jet_reference, tmp_path_factory, 
 
 def _read_jet(d):
     """The jet reader: the workbook schema, then the weighing-log checks (the reduction itself is not run)."""
-    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.kinds.jet.schema import SCHEMA, validate_weighings
     from labreduce.readers.workbook import read_workbook
 
     validate_weighings(read_workbook(d, SCHEMA)["weighings"])

@@ -1,7 +1,8 @@
 """Design quantities of Tables 5-3/5-4 (u_sup, h_jet, Q split within 1 %) and the §5.3.1 checks."""
 import pytest
 
-from labreduce.kinds.jet.reduction import DEFAULT_SETTINGS, Setup, condition_table, design_checks
+from labreduce.kinds.jet.design import Setup, condition_table, design_checks
+from labreduce.kinds.jet.reduction import DEFAULT_SETTINGS
 
 CONDS = [(30, 5), (42.5, 5), (48.75, 5), (55, 3), (55, 4), (55, 5)]
 # Table 5-3 (F-CLC); Q_jet(55, 4 mm) printed 0.0006 is a typo for 0.00069 (Table 5-4, and Q_pb = Q_tot - Q_jet)

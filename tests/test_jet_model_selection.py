@@ -130,7 +130,7 @@ def test_common_exponent_truth_keeps_x_equal_y(tmp_path_factory):
     u = r.unification
     assert u.x == u.y == 1.8 and u.through_origin  # rounded common exponent, no intercept
     assert u.line.slope_ci[0] < truth["c_jet"] < u.line.slope_ci[1]
-    k = next(e for e in jet.kernels(r) if e["type"] == "jet")
+    k = next(e for e in r.kernels() if e["type"] == "jet")
     assert k["parameters"]["x"]["source"].startswith("model selection (x = y")
     assert k["provenance"]["model_selection"]["common_exponent"]["used"] == COMMON
 
@@ -162,7 +162,7 @@ def test_model_selection_full_restores_the_thesis_form(no_b):
     """On the b = 0 campaign, model_selection=full gives the offset power law's exponents and the line with an
     intercept, exactly as fitted directly."""
     from labreduce.kinds import jet
-    from labreduce.kinds.jet.reduction import fit_unification, jet_rate_covariance
+    from labreduce.kinds.jet.fits import fit_unification, jet_rate_covariance
 
     d, simplest, _ = no_b
     r = jet.reduce(d, sensitivity=False, model_selection="full").experiments[0]
@@ -179,7 +179,7 @@ def test_model_selection_full_restores_the_thesis_form(no_b):
                              sigma=jet_rate_covariance(good["R_tot_se"], r.R_bb_se))
     assert (u.x, u.y) == (direct.x, direct.y)
     assert u.c_jet == pytest.approx(direct.c_jet, rel=1e-12) and u.b_jet == pytest.approx(direct.b_jet, rel=1e-12)
-    k = next(e for e in jet.kernels(r) if e["type"] == "jet")
+    k = next(e for e in r.kernels() if e["type"] == "jet")
     assert k["parameters"]["b_jet"]["source"] == "fit" and k["provenance"]["model_selection"]["policy"] == "full"
     said = " ".join(sel.sentences())
     assert "model_selection = full" in said and "kept as the policy asks" in said and "b_jet = 0" not in said
@@ -255,7 +255,7 @@ def test_common_exponent_type_one_error_and_policy_full():
     F-test is approximate, measured 0.076 over 1000 seeds), ≤ 0.1 over 200, and not so rarely that the test would be
     vacuous (binomial(200, 0.076): P(X < 4) < 5e-4); model_selection=full never uses it."""
     from labreduce.fits.modelselect import SelectionPolicy, jet_power_law_comparisons
-    from labreduce.kinds.jet.reduction import select_jet_model
+    from labreduce.kinds.jet.fits import select_jet_model
 
     rng = np.random.default_rng(2025)
     reps = 200

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from labreduce.kinds.jet.reduction import (air_jet_index_5h, loss_rates, percent_loss_per_hour,
-                                      relative_difference_percent, steady_state_window, window_rate)
+from labreduce.kinds.jet.steady import (air_jet_index_5h, loss_rates, percent_loss_per_hour,
+                                        relative_difference_percent, steady_state_window, window_rate)
 
 
 def test_relative_difference_is_eq_5_14():

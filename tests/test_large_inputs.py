@@ -41,7 +41,7 @@ def weighing_log(tmp_path_factory):
 
 
 def test_ten_year_weighing_log_is_read_in_bounded_memory(weighing_log):
-    from labreduce.kinds.jet.kind import SCHEMA, validate_weighings
+    from labreduce.kinds.jet.schema import SCHEMA, validate_weighings
     from labreduce.readers.workbook import read_workbook
 
     size_mb = sum(p.stat().st_size for p in weighing_log.iterdir()) / 1e6

@@ -157,7 +157,7 @@ def test_jet_reduction_reports_its_nested_model_comparisons():
     """The jet kind fits the simpler nested alternatives and says which one it keeps and why (issue 8)."""
     from pathlib import Path
 
-    from labreduce.kinds.jet.kind import reduce
+    from labreduce.kinds.jet import reduce
 
     doc = reduce(Path(__file__).resolve().parents[1] / "raw_data" / "jet").to_json()
     ms = doc["power_law"]["model_selection"]

@@ -176,7 +176,7 @@ def test_validate_command_on_example_campaign(tmp_path, capsys):
 
 
 def test_campaign_hook_writes_validation(tmp_path):
-    from labreduce.kinds.jet.validation import campaign_hook
+    from labreduce.campaign.hooks.pbm_validation import campaign_hook
 
     if not (ROOT / "raw_data" / "jet" / "bed_psd" / "final.csv").exists():
         pytest.skip("example jet campaign not present")

@@ -38,7 +38,7 @@ def test_several_materials_must_be_named():
 def test_jet_report_carries_the_pbm_validation_section():
     """The example jet campaign has bed PSDs: its report validates its own kernels with the PBM (Eq 6-77)."""
     from conftest import RAW
-    from labreduce.kinds.jet.kind import reduce
+    from labreduce.kinds.jet import reduce
 
     r = reduce(RAW / "jet")
     assert RAW / "jet" / "bed_psd" / "final.csv" in r.files  # hashed on the title page

@@ -157,7 +157,7 @@ def test_jet_power_law_fits_flag_one_orifice_collinear():
     """The jet kind's log-linear/NLS fits on collinear u_jet and d_or: flag, no numbers."""
     import pandas as pd
 
-    from labreduce.kinds.jet.reduction import jet_power_law_fits
+    from labreduce.kinds.jet.fits import jet_power_law_fits
 
     rng = np.random.default_rng(6)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -175,7 +175,7 @@ def test_jet_power_law_fits_flag_one_orifice_collinear():
 def test_jet_power_law_zero_rates_excluded_with_flag():
     import pandas as pd
 
-    from labreduce.kinds.jet.reduction import jet_power_law_fits
+    from labreduce.kinds.jet.fits import jet_power_law_fits
 
     rng = np.random.default_rng(7)
     u = np.array([30.0, 40, 50, 55, 60, 70, 55, 55])
@@ -190,7 +190,7 @@ def test_jet_power_law_zero_rates_excluded_with_flag():
 
 
 def test_jet_offset_power_law_one_orifice_is_refused():
-    from labreduce.kinds.jet.reduction import fit_offset_power_law
+    from labreduce.kinds.jet.fits import fit_offset_power_law
 
     rng = np.random.default_rng(8)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -200,7 +200,7 @@ def test_jet_offset_power_law_one_orifice_is_refused():
 
 
 def test_jet_offset_power_law_collinear_is_refused():
-    from labreduce.kinds.jet.reduction import fit_offset_power_law
+    from labreduce.kinds.jet.fits import fit_offset_power_law
 
     rng = np.random.default_rng(9)
     u = np.array([30.0, 40, 50, 55, 60, 70])
@@ -212,7 +212,7 @@ def test_jet_offset_power_law_collinear_is_refused():
 # ------------------------------------------------------------------------------------------ steady state
 
 def test_steady_state_zero_or_sign_changing_rates_never_steady():
-    from labreduce.kinds.jet.reduction import steady_state_window
+    from labreduce.kinds.jet.steady import steady_state_window
 
     for r in ([0.0, 0.0, 0.0, 0.0], [-1e-9, 1e-9, -1e-9, 1e-9, -1e-9], [1e-9, np.nan, np.nan, np.nan]):
         w = steady_state_window(r, 15.0, 2)
@@ -221,7 +221,7 @@ def test_steady_state_zero_or_sign_changing_rates_never_steady():
 
 
 def test_steady_state_negative_rates_not_steady():
-    from labreduce.kinds.jet.reduction import steady_state_window
+    from labreduce.kinds.jet.steady import steady_state_window
 
     w = steady_state_window([-1.0e-9, -1.5e-9, -0.8e-9, -1.2e-9, -0.9e-9], 15.0, 2)
     assert not w.steady
