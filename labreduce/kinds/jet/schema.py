@@ -43,70 +43,71 @@ Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce 
 
 _NAN = float("nan")
 
-SCHEMA = WorkbookSchema(
-    kind="jet",
-    instructions=INSTRUCTIONS,
-    sheets=(
-        Sheet("weighings", (
-            Column("timestamp", kind="datetime", description="date and time of the weighing"),
-            Column("filter_mass", "g", min=0, min_exclusive=True, description="sleeve filter mass as weighed"),
-            Column("phase", kind="str", choices=("porous", "jet"),
-                   description="condition during the interval ending here: porous (base only) or jet"),
-            Column("u_jet", "m_s", min=0, blank_ok=True, required=False, default=_NAN,
-                   description="jet (orifice) gas velocity, jet rows"),
-            Column("d_or", "mm", min=0, blank_ok=True, required=False, default=_NAN,
-                   description="orifice diameter, jet rows"),
-            Column("filter_replaced", kind="bool", required=False, default=False,
-                   description="true: a new filter, this mass is its tare"),
-            Column("note", kind="str", required=False, blank_ok=True, default=""),
-        ), description="twice-daily filter weighings",
-            example_rows=({"timestamp": "2019-02-04 08:30", "filter_mass_g": 412.37, "phase": "porous"},
-                          {"timestamp": "2019-02-04 18:00", "filter_mass_g": 416.91, "phase": "porous"})),
-        Sheet("setup", (
-            Column("material", kind="str"),
-            Column("m_bed0", "kg", min=0, min_exclusive=True, description="initial bed mass"),
-            Column("d_bed", "m", min=0, min_exclusive=True, description="column (bed) diameter"),
-            Column("h_tot", "m", min=0, min_exclusive=True, description="total column height"),
-            Column("h_bed", "m", min=0, min_exclusive=True, description="bed height (measured)"),
-            Column("T", "C", min=-273.15, min_exclusive=True, default=25.0, required=False,
-                   description="gas temperature"),
-            Column("P", "Pa", min=0, min_exclusive=True, default=101325.0, required=False,
-                   description="absolute pressure"),
-            Column("gas", kind="str", choices=("air", "N2"), default="air", required=False),
-            Column("u_sup", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="superficial gas velocity"),
-            Column("q_tot", "m3_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="total gas flow (porous base + jet)"),
-            Column("d_p_inf", "um", min=0, min_exclusive=True, default=53.0, required=False,
-                   description="particle size whose terminal velocity is u_sup"),
-            Column("d_p_saut", "um", min=0, min_exclusive=True, description="bed Sauter mean diameter"),
-            Column("d_exp", "m", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="expansion-section diameter (TDH velocity)"),
-            Column("tdh", "m", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="TDH to use instead of Eq 5-19"),
-            Column("rho_gas", "kg_m3", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN),
-            Column("mu_gas_Pa_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="gas viscosity in Pa s"),
-            Column("n_or", kind="int", min=1, default=1, required=False, description="number of orifices"),
-            Column("note", kind="str", required=False, blank_ok=True, default=""),
-        ), description="one row: rig and operating set-up"),
-        Sheet("materials", (
-            Column("material", kind="str"),
-            Column("density", "kg_m3", min=0, min_exclusive=True, description="particle envelope density"),
-            Column("alpha_H_Kc2", "m2_J", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
-                   description="breakability index αH/K_c² (impact tests)"),
-        ), unique=("material",), example_rows=({"material": "F-CLC", "density_kg_m3": 3300,
-                                                 "alpha_H_Kc2_m2_J": 2.69e-5},)),
-        Sheet("fluidisation_curve", (
-            Column("u", "m_s", min=0, description="superficial velocity"),
-            Column("dp", "Pa", description="bed pressure drop ΔP₂"),
-        ), required=False, description="porous base only, for u_mf"),
-        Sheet("settings", (
-            Column("setting", kind="str"),
-            Column("value", kind="str"),
-        ), required=False, unique=("setting",)),
-    ),
-)
+WEIGHINGS_SHEET = Sheet("weighings", (
+    Column("timestamp", kind="datetime", description="date and time of the weighing"),
+    Column("filter_mass", "g", min=0, min_exclusive=True, description="sleeve filter mass as weighed"),
+    Column("phase", kind="str", choices=("porous", "jet"),
+           description="condition during the interval ending here: porous (base only) or jet"),
+    Column("u_jet", "m_s", min=0, blank_ok=True, required=False, default=_NAN,
+           description="jet (orifice) gas velocity, jet rows"),
+    Column("d_or", "mm", min=0, blank_ok=True, required=False, default=_NAN,
+           description="orifice diameter, jet rows"),
+    Column("filter_replaced", kind="bool", required=False, default=False,
+           description="true: a new filter, this mass is its tare"),
+    Column("note", kind="str", required=False, blank_ok=True, default=""),
+), description="twice-daily filter weighings",
+    example_rows=({"timestamp": "2019-02-04 08:30", "filter_mass_g": 412.37, "phase": "porous"},
+                  {"timestamp": "2019-02-04 18:00", "filter_mass_g": 416.91, "phase": "porous"}))
+
+SETUP_SHEET = Sheet("setup", (
+    Column("material", kind="str"),
+    Column("m_bed0", "kg", min=0, min_exclusive=True, description="initial bed mass"),
+    Column("d_bed", "m", min=0, min_exclusive=True, description="column (bed) diameter"),
+    Column("h_tot", "m", min=0, min_exclusive=True, description="total column height"),
+    Column("h_bed", "m", min=0, min_exclusive=True, description="bed height (measured)"),
+    Column("T", "C", min=-273.15, min_exclusive=True, default=25.0, required=False,
+           description="gas temperature"),
+    Column("P", "Pa", min=0, min_exclusive=True, default=101325.0, required=False,
+           description="absolute pressure"),
+    Column("gas", kind="str", choices=("air", "N2"), default="air", required=False),
+    Column("u_sup", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="superficial gas velocity"),
+    Column("q_tot", "m3_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="total gas flow (porous base + jet)"),
+    Column("d_p_inf", "um", min=0, min_exclusive=True, default=53.0, required=False,
+           description="particle size whose terminal velocity is u_sup"),
+    Column("d_p_saut", "um", min=0, min_exclusive=True, description="bed Sauter mean diameter"),
+    Column("d_exp", "m", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="expansion-section diameter (TDH velocity)"),
+    Column("tdh", "m", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="TDH to use instead of Eq 5-19"),
+    Column("rho_gas", "kg_m3", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN),
+    Column("mu_gas_Pa_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="gas viscosity in Pa s"),
+    Column("n_or", kind="int", min=1, default=1, required=False, description="number of orifices"),
+    Column("note", kind="str", required=False, blank_ok=True, default=""),
+), description="one row: rig and operating set-up")
+
+MATERIALS_SHEET = Sheet("materials", (
+    Column("material", kind="str"),
+    Column("density", "kg_m3", min=0, min_exclusive=True, description="particle envelope density"),
+    Column("alpha_H_Kc2", "m2_J", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
+           description="breakability index αH/K_c² (impact tests)"),
+), unique=("material",), example_rows=({"material": "F-CLC", "density_kg_m3": 3300,
+                                         "alpha_H_Kc2_m2_J": 2.69e-5},))
+
+FLUIDISATION_CURVE_SHEET = Sheet("fluidisation_curve", (
+    Column("u", "m_s", min=0, description="superficial velocity"),
+    Column("dp", "Pa", description="bed pressure drop ΔP₂"),
+), required=False, description="porous base only, for u_mf")
+
+SETTINGS_SHEET = Sheet("settings", (
+    Column("setting", kind="str"),
+    Column("value", kind="str"),
+), required=False, unique=("setting",))
+
+SCHEMA = WorkbookSchema(kind="jet", instructions=INSTRUCTIONS, sheets=(
+    WEIGHINGS_SHEET, SETUP_SHEET, MATERIALS_SHEET, FLUIDISATION_CURVE_SHEET, SETTINGS_SHEET))
 
 
 def _bool(s):
