@@ -89,8 +89,8 @@ def jet_rate(k, rho_p: float, u_jet: float, d_or: float, n_or: int = 1, subtract
 
 
 def bubbling_bed_rate(k, u_sup: float, u_mf: float) -> float:
-    """Normalised bubbling-bed attrition rate Ṙ_bb [s⁻¹] (Eq 6-54, :func:`labreduce.physics.jet.bubbling_bed_rate`),
-    ≥ 0."""
+    """Normalised bubbling-bed attrition rate Ṙ_bb [s⁻¹], ≥ 0 (Eq 6-54,
+    :func:`labreduce.physics.jet.bubbling_bed_rate`)."""
     return fj.bubbling_bed_rate(k.alpha_H_Kc2, k.c_bb, max(u_sup, u_mf), u_mf)  # no attrition below u_mf
 
 

@@ -209,8 +209,9 @@ class JetUnificationFit:
     def u_jet0(self, d_or: float) -> tuple[float, float]:
         """Transition velocity at orifice ``d_or`` [m] and its standard error (delta method on (b, c)).
 
-        u_jet,0 = (b_jet / (c_jet αH/K_c² n_or ρ_p d_or^y))^(1/x) (:func:`labreduce.physics.jet.jet_transition_velocity`;
-        §5.4.1, 13.5 m s⁻¹ at 5 mm); NaN without a positive slope and threshold.
+        u_jet,0 = (b_jet / (c_jet αH/K_c² n_or ρ_p d_or^y))^(1/x)
+        (:func:`labreduce.physics.jet.jet_transition_velocity`; §5.4.1, 13.5 m s⁻¹ at 5 mm); NaN without a positive
+        slope and threshold.
         """
         c, b = self.c_jet, self.b_jet
         if not (c > 0 and b > 0):
@@ -442,15 +443,17 @@ def kept_power_law(good: pd.DataFrame, u_ref: float, d_ref: float, sigma, sel: J
         return None
 
 
-
 def exponents_fitted(st: dict) -> bool:
+    """True when the unification exponents come from the fits (setting exponents = fit), not given."""
     e = st["exponents"]
     return isinstance(e, str) and e.strip().lower() == "fit"
 
 
 def unification_exponents(st: dict, fits: dict, flags: list[Flag]):
+    """The (x, y) of the unification line: those of the kept power law rounded to ``exponent_decimals`` (flagged),
+    or the given ``x,y``; (None, None) when there is no fit to take them from."""
     e = st["exponents"]
-    if isinstance(e, str) and e.strip().lower() == "fit":
+    if exponents_fitted(st):
         f = fits.get("kept", fits.get("offset_nls"))
         src = f.model if f is not None else "offset power law"
         if f is not None and f.with_threshold and not f.common:

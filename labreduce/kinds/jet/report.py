@@ -12,6 +12,7 @@ from labreduce.core.format import fmt_number
 from labreduce.fits.modelselect import selection_policy
 from labreduce.kinds.jet import figures
 from labreduce.kinds.jet.figures import seg_label
+from labreduce.kinds.jet.fits import exponents_fitted
 from labreduce.kinds.jet.steady import air_jet_index_5h, percent_loss_per_hour
 
 CAPTIONS = {"loss_rate": "Normalised loss rate against time (log axis); segments labelled [u_jet; d_or] as in "
@@ -22,6 +23,7 @@ CAPTIONS = {"loss_rate": "Normalised loss rate against time (log axis); segments
 
 
 def _policy_text(st: dict) -> str:
+    """The model-selection criterion in words."""
     pol = selection_policy(st)
     return (f"a nested F-test at α = {pol.alpha:g}" if pol.criterion == "F"
             else "AICc (the fuller form is kept when it lowers AICc by more than 2)")
@@ -71,7 +73,7 @@ def methods_section(r, pre: str = "") -> Section:
                   + ". Exponents of the unification line: " + (
                       f"from the power law kept by the model selection, rounded to {st['exponent_decimals']} "
                       "decimal(s)"
-                      if str(st["exponents"]).strip().lower() == "fit" else f"given ({st['exponents']})") + "."),
+                      if exponents_fitted(st) else f"given ({st['exponents']})") + "."),
         Paragraph("Design checks (§5.3.1): terminal velocity by iterating Eqs 5-16 to 5-18; TDH by Sciazko et al. "
                   "(Eq 5-19, 5-20); jet height by Merry (1975) in its standard form (the printed Eq 5-21 is garbled); "
                   "u_mf by Baeyens and Geldart (Eq 5-22 with ρ_f^0.066; the printed 0.006 is a typo) and from the "
@@ -128,7 +130,8 @@ def _fit_row(label: str, x, x_ci, y, y_ci, b: str, r2) -> dict:
 def power_law_table(r) -> Table:
     """The pure power laws (log-linear, NLS), the offset power law and the form kept by the model selection."""
     rows = []
-    for key, label in (("loglinear", "pure power law, log-linear OLS (thesis)"), ("nls", "pure power law, NLS (lmfit)")):
+    for key, label in (("loglinear", "pure power law, log-linear OLS (thesis)"),
+                       ("nls", "pure power law, NLS (lmfit)")):
         f = r.fits.get(key)
         if f is not None:
             rows.append(_fit_row(label, f.exponents["u_jet"], f.exponents_ci["u_jet"], f.exponents["d_or"],
@@ -279,7 +282,8 @@ def _kernel_text(e) -> list[str]:
     return [f"    kernel (x = {n(u.x)}, y = {n(u.y)}): c_jet = {n(u.c_jet)} {u.c_jet_unit()} "
             f"[{n(u.line.slope_ci[0])}, {n(u.line.slope_ci[1])}], b_jet = {n(u.b_jet)} 1/s "
             f"[{n(-u.line.intercept_ci[1])}, {n(-u.line.intercept_ci[0])}]",
-            "    u_jet,0: " + ", ".join(f"{k} mm {n(v['value'])} ± {n(v['se'])} m/s" for k, v in e.u_jet0_table().items())]
+            "    u_jet,0: " + ", ".join(f"{k} mm {n(v['value'])} ± {n(v['se'])} m/s"
+                                   for k, v in e.u_jet0_table().items())]
 
 
 def experiment_text(e) -> list[str]:

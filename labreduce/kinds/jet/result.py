@@ -108,7 +108,8 @@ class JetResult(ReductionResult):
                       "c_jet_ci95": u["c_jet_ci95"], "b_jet": u["b_jet_per_s"], "b_jet_se": u["b_jet_se"],
                       "b_jet_ci95": u["b_jet_ci95"], "x": u["x"], "y": u["y"], "X0": u["X0"],
                       "alpha_H_Kc2": self.setup.alpha_H_Kc2, "rho_p": self.setup.rho_p, "line": u,
-                      "u_jet0_m_s": {k: {"value": _f(v["value"]), "se": _f(v["se"])} for k, v in self.u_jet0_table().items()},
+                      "u_jet0_m_s": {k: {"value": _f(v["value"]), "se": _f(v["se"])}
+                                     for k, v in self.u_jet0_table().items()},
                       "through_origin": self.unification.through_origin,
                       "model": self.fits["selection"].used if self.fits.get("selection") else None}
             if self.unification.through_origin:
@@ -169,9 +170,11 @@ class JetResult(ReductionResult):
         return report.experiment_text(self)
 
     def summary_rows(self) -> list[dict]:
+        """Rows of the campaign summary: R_bb, c_jet, b_jet, u_jet,0 per orifice and the kept exponents."""
         base = {"experiment": "jet", "material": self.setup.material}
         rows = [{**base, "condition": "porous base", "n": self.R_bb_n, "quantity": "R_bb", "value": _f(self.R_bb),
-                 "unit": "1/s", "ci95_lo": _f(self.R_bb - 1.96 * self.R_bb_se), "ci95_hi": _f(self.R_bb + 1.96 * self.R_bb_se)}]
+                 "unit": "1/s", "ci95_lo": _f(self.R_bb - 1.96 * self.R_bb_se),
+                 "ci95_hi": _f(self.R_bb + 1.96 * self.R_bb_se)}]
         u = self.unification
         if u is not None:
             rows.append({**base, "condition": f"x = {u.x:g}, y = {u.y:g}", "n": u.line.n, "quantity": "c_jet",
@@ -195,6 +198,7 @@ class JetResult(ReductionResult):
         return rows
 
     def kernels(self) -> list[dict]:
+        """Kernel-file entries: the jet kernel (Eq 5-25 / 6-43) and the bubbling-bed kernel (Eq 6-54)."""
         out = []
         jt = self.jet_table[np.isfinite(self.jet_table["R_jet_per_s"])]
         u = self.unification
@@ -231,7 +235,8 @@ class JetResult(ReductionResult):
                 "parameters": params, "covariance": covariance,
                 "validity": {"u_jet": {"min": float(jt["u_jet_m_s"].min()), "max": float(jt["u_jet_m_s"].max()),
                                        "unit": "m/s"},
-                             "d_or": {"min": float(jt["d_or_mm"].min()), "max": float(jt["d_or_mm"].max()), "unit": "mm"}},
+                             "d_or": {"min": float(jt["d_or_mm"].min()), "max": float(jt["d_or_mm"].max()),
+                                      "unit": "mm"}},
                 "source": "fit",
                 "notes": f"{u.line.method} of R_jet against X, n = {u.line.n}, exponents x = {u.x:g}, y = {u.y:g}; single "
                          f"jet, room temperature, steady state only" + ("" if tdh_ok else "; UNRELIABLE: freeboard close "
@@ -287,6 +292,7 @@ class JetCampaign(ReductionResult):
         return self._validation
 
     def to_json(self) -> dict:
+        """One experiment: its document; several: their documents with the joined flags and settings."""
         if len(self.experiments) == 1:
             return self.experiments[0].to_json()
         return {"experiments": [e.to_json() for e in self.experiments],
@@ -296,12 +302,15 @@ class JetCampaign(ReductionResult):
         return "" if len(self.experiments) == 1 else f"{e.name}_"
 
     def tables(self) -> dict:
+        """The experiments' tables, names prefixed with the experiment name when there are several."""
         return {k: v for e in self.experiments for k, v in e.tables(self._prefix(e)).items()}
 
     def figures(self) -> dict:
+        """The experiments' figures, names prefixed as :meth:`tables`."""
         return {k: v for e in self.experiments for k, v in e.figures(self._prefix(e)).items()}
 
     def report_sections(self) -> list:
+        """The experiments' sections, then the PBM validation when the folder has bed PSDs."""
         out = [s for e in self.experiments for s in e.report_sections(len(self.experiments) > 1)]
         v = self.pbm_validation()
         if v is not None:
@@ -309,12 +318,15 @@ class JetCampaign(ReductionResult):
         return out
 
     def summary_rows(self) -> list[dict]:
+        """The experiments' summary rows."""
         return [row for e in self.experiments for row in e.summary_rows()]
 
     def kernels(self) -> list[dict]:
+        """The experiments' kernel entries."""
         return [k for e in self.experiments for k in e.kernels()]
 
     def materials(self) -> list[str]:
+        """The materials of the experiments, sorted."""
         return sorted({e.setup.material for e in self.experiments})
 
     def report(self) -> str:
@@ -328,5 +340,6 @@ class JetCampaign(ReductionResult):
         return "\n".join(lines)
 
     def date_range(self):
+        """First and last day of the weighings (ISO dates)."""
         ts = [t for e in self.experiments for t in (e.intervals["t_start"].min(), e.intervals["t_end"].max())]
         return (pd.Timestamp(min(ts)).date().isoformat(), pd.Timestamp(max(ts)).date().isoformat())
