@@ -22,7 +22,8 @@ from labreduce.kinds.jet.fits import (JetUnificationFit, exponents_fitted, fit_u
                                       jet_rate_covariance, kept_power_law, select_jet_model, unification_exponents)
 from labreduce.kinds.jet.result import JetCampaign, JetResult
 from labreduce.kinds.jet.schema import SCHEMA, read_jet_workbook
-from labreduce.kinds.jet.steady import BED_MASS_BASES, STEADY_VALUES, loss_rates, steady_state_window, window_rate
+from labreduce.kinds.jet.steady import (BED_MASS_BASES, STEADY_VALUES, loss_rates, steady_state_window,
+                                        window_drift, window_rate)
 from labreduce.physics import fluidisation as fl
 from labreduce.readers.workbook import find_workbooks
 
@@ -116,14 +117,6 @@ def _cond_text(rec) -> str:
     return f"jet {rec['u_jet_m_s']:g} m/s, {rec['d_or_mm']:g} mm"
 
 
-def _window_drift(wg: pd.DataFrame, val: float) -> float:
-    """Linear drift across a steady window as a fraction of its rate (the criterion compares neighbours only and
-    can pass a slow decay)."""
-    tt = (wg["t_end_s"].to_numpy() - wg["t_end_s"].iloc[0]) / 86400
-    sl = np.polyfit(tt, wg["rate_per_s"].to_numpy(), 1)[0]
-    return sl * tt[-1] / val if val else 0.0
-
-
 def steady_segment(s: int, g: pd.DataFrame, iv: pd.DataFrame, st: dict, flags: list[Flag]) -> dict:
     """One condition segment: its steady window by Eq 5-14 (marked in ``iv``) and steady rate, or why not."""
     thr, cnt = float(st["steady_threshold_percent"]), int(st["steady_count"])
@@ -149,7 +142,7 @@ def steady_segment(s: int, g: pd.DataFrame, iv: pd.DataFrame, st: dict, flags: l
     val, se, n = window_rate(wg["dm_kg"], wg["bed_mass_kg"], wg["dt_s"], st["steady_value"])
     rec.update(steady_from=wg.iloc[0]["t_start"], rate_per_s=val, rate_se_per_s=se, n_window=n)
     if n >= 4:
-        drift = _window_drift(wg, val)
+        drift = window_drift(wg, val)
         rec["drift_fraction"] = float(drift)
         limit = st["drift_limit_percent"] if st["drift_limit_percent"] is not None else thr
         if abs(drift) > limit / 100:

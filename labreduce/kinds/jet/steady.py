@@ -204,6 +204,15 @@ def window_rate(dm_kg, bed_mass_kg, dt_s, how: str = "window_mean") -> tuple[flo
     return val, se, n
 
 
+def window_drift(wg: pd.DataFrame, val: float) -> float:
+    """Linear drift across a steady window (columns ``t_end_s``, ``rate_per_s``) as a fraction of its steady rate
+    ``val``: slope of a straight line through the rates [s⁻¹ day⁻¹] × window length [day] / val. The criterion of
+    Eq 5-14 compares neighbours only and can pass a slow decay; this measures it."""
+    tt = (wg["t_end_s"].to_numpy() - wg["t_end_s"].iloc[0]) / 86400
+    sl = np.polyfit(tt, wg["rate_per_s"].to_numpy(), 1)[0]
+    return sl * tt[-1] / val if val else 0.0
+
+
 def percent_loss_per_hour(rate_per_s):
     """Percentage loss per hour, thesis Eq 5-10 (Cabello et al. 2016): A = Ṙ · 3600 · 100 [% h⁻¹]."""
     return np.asarray(rate_per_s, float) * 3600.0 * 100.0
