@@ -1,5 +1,6 @@
 """Driver of the PBM: builds the size grid, initial state and per-segment constants from a validated flowsheet,
-checks the time step against Δt_max (Eq 6-26), and advances the compiled core (:mod:`labreduce.pbm.core`).
+checks the time step against Δt_max (Eq 6-26), fills every unit's parameters (:mod:`labreduce.pbm.flowsheet`) and
+advances the compiled solver (:mod:`labreduce.pbm.solver`) in chunks.
 
 Schemes
 -------
@@ -26,10 +27,15 @@ import numpy as np
 from scipy import optimize, stats
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.physics import fluidisation as fl
-from labreduce.pbm import core, hydro
+from labreduce.pbm import flowsheet, hydro, ledger, solver
 from labreduce.pbm.config import FlowsheetConfig, Segment
 from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping, thesis_kernels
+from labreduce.pbm.results import PBMResult
+from labreduce.pbm.units import classes, deadtime
+from labreduce.physics import fluidisation as fl
+from labreduce.physics.entrainment import bed_height_ratio
+from labreduce.physics.fluidisation import G_PBM
+from labreduce.physics.separation import muschelknautz_constants
 
 
 # ------------------------------------------------------------------------------------------------ grid and PSD
@@ -205,12 +211,12 @@ class Model:
         u_sup = Q / A
         if u_sup <= 0:
             raise InputError("no fluidising gas (u_jet and q_pb are zero)", field="schedule.u_jet")
-        u_mf = cfg.simulation["u_mf_m_s"] or fl.u_mf_baeyens_geldart(d32, rho_p, self.rho_g, self.mu_g, g=hydro.G_PBM)
+        u_mf = cfg.simulation["u_mf_m_s"] or fl.u_mf_baeyens_geldart(d32, rho_p, self.rho_g, self.mu_g, g=G_PBM)
         eps = bed["eps_mf"] or hydro.eps_mf_ergun(d32, rho_p, self.rho_g, self.mu_g, u_mf)
         rho_bmf = rho_p * (1 - eps) + self.rho_g * eps  # Eq 6-35
         h_mf = mass / (A * rho_bmf)  # Eq 6-34 with the current inventory
-        h_bed = h_mf / hydro.bed_height_ratio(u_mf, u_sup)
-        h_jet = fl.merry_jet_height(seg.d_or, seg.u_jet, self.rho_g, rho_p, d32, g=hydro.G_PBM) if seg.u_jet > 0 else 0.0
+        h_bed = h_mf / bed_height_ratio(u_mf, u_sup)
+        h_jet = fl.merry_jet_height(seg.d_or, seg.u_jet, self.rho_g, rho_p, d32, g=G_PBM) if seg.u_jet > 0 else 0.0
         X_jet = min(h_jet / h_bed, 1.0) if h_bed > 0 else 0.0
         R_jet = hydro.jet_rate(k, rho_p, seg.u_jet, seg.d_or, bed["n_or"], cfg.simulation["subtract_intercepts"])
         u_jet0 = hydro.jet_transition_velocity(k, rho_p, seg.d_or, max(bed["n_or"], 1))
@@ -225,7 +231,7 @@ class Model:
             hc = c["h_tot"] if c["h_cyc_tau"] == "total" else c["h_body"]
             tcy.append(hydro.tau_cyclone(c["L_inlet"], hc, ui))
             trec.append(hydro.tau_recycle(r["h_rec"], u_sup))
-            mus.append(hydro.muschelknautz_constants(c, Q, self.rho_g, self.mu_g, rho_p, c["lambda_0"], c["K_main"]))
+            mus.append(muschelknautz_constants(c, Q, self.rho_g, self.mu_g, rho_p, c["lambda_0"], c["K_main"]))
         dt_max = min([tau_fb] + tcy + trec)
         d_max_elut = self.d_max_elutriated(u_sup)
         return SegmentSetup(seg, u_sup, Q, R_jet, u_jet0, d_min_jet, dmc, u_in, tau_fb, tcy, trec, dt_max,
@@ -236,26 +242,12 @@ class Model:
         rho_p = self.cfg.material["rho_p"]
 
         def f(d):
-            return fl.terminal_velocity(d, rho_p, self.rho_g, self.mu_g, g=hydro.G_PBM) - u_sup
+            return fl.terminal_velocity(d, rho_p, self.rho_g, self.mu_g, g=G_PBM) - u_sup
 
         hi = 1e-2
         if f(hi) < 0:
             return hi
         return float(optimize.brentq(f, 1e-8, hi, xtol=1e-14))
-
-    def entrainment_coefficients(self, s: SegmentSetup, ne: int) -> np.ndarray:
-        """K*_i A [kg/s per unit mass fraction] at class midpoints; zero where v_t(d) ≥ u_sup."""
-        bed = self.cfg.bed
-        out = np.zeros(ne)
-        if bed["entrainment"] == "none":
-            return out
-        rho_p = self.cfg.material["rho_p"]
-        h_free = max(bed["h_tot"] - s.h_bed, 0.0)
-        for i, d in enumerate(self.mid[:ne]):
-            if d < s.d_max_elut and d > 0:
-                out[i] = hydro.choi_entrainment_constant(d, s.u_sup, rho_p, self.rho_g, self.mu_g, h_free,
-                                                         bed["choi_a"]) * self.area
-        return out
 
 
 def build(cfg: FlowsheetConfig, kernels: AttritionKernels | None = None, *, n_classes: int | None = None,
@@ -275,78 +267,49 @@ def build(cfg: FlowsheetConfig, kernels: AttritionKernels | None = None, *, n_cl
 
 # ------------------------------------------------------------------------------------------------ run
 
-def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_days: float | None = None,
-        progress=None, psd_times_days=None, chunk_steps: int | None = None):
-    """Run the PBM and return a :class:`~labreduce.pbm.results.PBMResult`.
-
-    Raises InputError (field ``simulation.dt_s``) when the thesis scheme is asked for Δt > Δt_max (Eq 6-26).
-    """
-    from labreduce.pbm.results import PBMResult
-
-    cfg = model.cfg
-    sim = cfg.simulation
+def _scheme_and_step(sim: dict, scheme: str | None, dt: float | None) -> tuple[str, float]:
     scheme = scheme or sim["scheme"]
     if scheme not in ("thesis", "fast"):
         raise InputError("unknown scheme", field="simulation.scheme", got=scheme, expected="thesis or fast")
     dt = float(dt or sim["dt_s"])
     if not dt > 0:
         raise InputError("time step must be positive", field="simulation.dt_s", got=dt)
-    segs = cfg.schedule
-    if t_days is not None:
-        t_end = float(t_days) * 86400.0
-        if t_end <= 0:
-            raise InputError("simulated time must be positive", field="simulation.t_days", got=t_days)
-        kept = []
-        for s in segs:
-            if s.t_start_s < t_end:
-                kept.append(Segment(s.t_start_s, min(s.t_end_s, t_end), s.u_jet, s.d_or, s.q_pb))
-        if kept[-1].t_end_s < t_end:  # a longer run continues the last operating condition
-            last = kept[-1]
-            kept[-1] = Segment(last.t_start_s, t_end, last.u_jet, last.d_or, last.q_pb)
-        segs = kept
-    else:
-        t_end = segs[-1].t_end_s
-    N = model.N
-    mid = model.mid
-    m_ref = cfg.initial_psd["mass_kg"]
-    bed_m = model.x0 * m_ref
-    bed_n = np.where(bed_m > 0, bed_m / mid ** 3, 0.0)
-    ncyc = len(cfg.cyclones)
-    n_units = 1 + 3 * ncyc
-    flags: list[Flag] = []
-    # pre-processing of every segment at the initial state to size the stream arrays and check dt
-    s0 = [model.segment_setup(s, model.d32_of(bed_m), m_ref) for s in segs]
-    d_elut = max(s.d_max_elut for s in s0)
-    ne = int(np.searchsorted(mid, d_elut, side="left"))
-    ne = max(1, min(ne + 1, N))
-    for i, s in enumerate(s0):
-        if scheme == "thesis" and dt > s.dt_max * (1 + 1e-12):
-            raise InputError(
-                f"time step {dt:g} s exceeds dt_max = {s.dt_max:.4g} s (Eq 6-26: min of tau_freeboard "
-                f"{s.tau_freeboard:.4g} s, tau_cyc {[round(x, 4) for x in s.tau_cyc]} s, tau_rec "
-                f"{[round(x, 4) for x in s.tau_rec]} s); the modules would be by-passed. Use a smaller --dt or "
-                f"--scheme fast", field="simulation.dt_s", got=dt, expected=f"<= {s.dt_max:.4g}")
-    # arrays
-    nlag_max = max(int(math.floor(max([s.tau_freeboard] + s.tau_cyc + s.tau_rec) / dt)) for s in s0)
-    L = int(nlag_max * 1.5) + 4  # room for dead times that grow as the bed changes (h_bed in tau_freeboard)
-    buf_m = np.zeros((n_units, L, ne))
-    buf_n = np.zeros((n_units, L, ne))
-    ui = np.zeros((n_units, 3), np.int64)
-    uf = np.zeros((n_units, 2))
-    hold = np.zeros(n_units)
-    qs_m = np.zeros((n_units, ne))
-    qs_n = np.zeros((n_units, ne))
-    carry_m = np.zeros((n_units, ne))
-    carry_n = np.zeros((n_units, ne))
-    rfrac = np.zeros(ne)  # return fraction of the circulation loop per class (fast scheme)
-    acc = np.zeros(core.N_AC)
-    cflags = np.zeros(core.N_FL, np.int64)
-    save_every = max(1, int(round(sim["save_dt_s"] / dt)))
-    total_steps = sum(int(round((s.t_end_s - s.t_start_s) / dt)) for s in segs)
-    series = np.full((total_steps // save_every + 2, core.N_SERIES), np.nan)
-    makeup_t = np.zeros(100000)
-    makeup_m = np.zeros(100000)
-    e3 = model.edges ** 3
+    return scheme, dt
+
+
+def _segments_until(schedule: list, t_days: float | None) -> tuple[list, float]:
+    """The schedule cut (or its last condition continued) to ``t_days``, and the end time [s]."""
+    if t_days is None:
+        return schedule, schedule[-1].t_end_s
+    t_end = float(t_days) * 86400.0
+    if t_end <= 0:
+        raise InputError("simulated time must be positive", field="simulation.t_days", got=t_days)
+    kept = []
+    for s in schedule:
+        if s.t_start_s < t_end:
+            kept.append(Segment(s.t_start_s, min(s.t_end_s, t_end), s.u_jet, s.d_or, s.q_pb))
+    if kept[-1].t_end_s < t_end:  # a longer run continues the last operating condition
+        last = kept[-1]
+        kept[-1] = Segment(last.t_start_s, t_end, last.u_jet, last.d_or, last.q_pb)
+    return kept, t_end
+
+
+def _check_step(scheme: str, dt: float, s: SegmentSetup, where: str = "") -> None:
+    """The thesis scheme refuses Δt > Δt_max (Eq 6-26): the modules would be by-passed."""
+    if scheme != "thesis" or dt <= s.dt_max * (1 + 1e-12):
+        return
+    if where:
+        raise InputError(f"time step {dt:g} s exceeds dt_max = {s.dt_max:.4g} s (Eq 6-26) in {where}",
+                         field="simulation.dt_s", got=dt, expected=f"<= {s.dt_max:.4g}")
+    raise InputError(
+        f"time step {dt:g} s exceeds dt_max = {s.dt_max:.4g} s (Eq 6-26: min of tau_freeboard "
+        f"{s.tau_freeboard:.4g} s, tau_cyc {[round(x, 4) for x in s.tau_cyc]} s, tau_rec "
+        f"{[round(x, 4) for x in s.tau_rec]} s); the modules would be by-passed. Use a smaller --dt or "
+        f"--scheme fast", field="simulation.dt_s", got=dt, expected=f"<= {s.dt_max:.4g}")
+
+
+def debris_cdfs(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """The two beta CDFs of the debris PSD (Eq 6-60) at the class edges, each normalised to 1 at the last edge."""
     k = model.kernels
     z = np.clip(model.edges / k.d_max_debris, 0, 1)
     cdf1 = stats.beta.cdf(z, k.ea1 + 1, k.eb1 + 1)
@@ -354,189 +317,142 @@ def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_d
     cdf1[0] = cdf2[0] = 0.0
     cdf1 = cdf1 / cdf1[-1] if cdf1[-1] > 0 else cdf1
     cdf2 = cdf2 / cdf2[-1] if cdf2[-1] > 0 else cdf2
+    return cdf1, cdf2
+
+
+def _psd_times(sim: dict, psd_times_days, t_end: float) -> list:
+    """Snapshot times [days] within the run (the middle of a shortened run if the case's lie beyond it)."""
     psd_times = sorted(float(t) for t in (psd_times_days if psd_times_days is not None else
                                           (sim["psd_times_days"] or [])) if 0 < float(t) * 86400.0 <= t_end)
     if not psd_times and psd_times_days is None and sim["psd_times_days"]:
         psd_times = [t_end / 2 / 86400.0]  # the case's times lie beyond a shortened run: take its middle
-    psd_snaps = {0.0: bed_m.copy()}
+    return psd_times
+
+
+def _guard_flags(counts: np.ndarray, substep_limit: float) -> list:
+    """Warnings for the guards that fired during the run."""
+    flags = []
+    if counts[ledger.FL_SUBSTEP]:
+        flags.append(Flag("substep", "bed", f"R_i dt exceeded {substep_limit:g} in {int(counts[0])} class "
+                          f"updates; those were sub-stepped (1 - R dt/k)^k", "warning"))
+    if counts[ledger.FL_ENTR_CLIP]:
+        flags.append(Flag("entrainment_clipped", "freeboard", f"entrainment would remove more than a class holds "
+                          f"in {int(counts[1])} class updates; clipped to the class mass", "warning"))
+    if counts[ledger.FL_CYC_CLIP]:
+        flags.append(Flag("cyclone_extent_clipped", "cyclone", f"cyclone extent per pass reached 1 in "
+                          f"{int(counts[2])} class updates; clipped to 1", "warning"))
+    if counts[ledger.FL_XJET_CLIP]:
+        flags.append(Flag("jet_exceeds_bed", "bed", "jet height exceeded the bed height; X_jet clipped to 1",
+                          "warning"))
+    return flags
+
+
+@dataclass
+class _Run:
+    """Mutable state of one run between compiled chunks."""
+
+    bed_m: np.ndarray
+    bed_n: np.ndarray
+    rfrac: np.ndarray
+    lines: deadtime.DelayLines
+    out: solver.Outputs
+    psd_snaps: dict
+
+
+def _advance_segment(model: Model, r: _Run, units, settings, grid, nseg: int, psd_times: list, chunk: int, bar):
+    """Advance ``nseg`` steps in compiled chunks, stopping at the requested PSD snapshot times."""
+    dt = settings.dt
+    acc = r.out.acc
+    done = 0
+    while done < nseg:
+        t_now = acc[ledger.AC_T]
+        nxt = nseg - done
+        for tp in psd_times:
+            ts = tp * 86400.0
+            if ts > t_now + 0.5 * dt:
+                nxt = min(nxt, max(1, int(round((ts - t_now) / dt))))
+                break
+        n = min(chunk, nxt)
+        solver.run_steps(n, r.bed_m, r.bed_n, r.rfrac, r.lines, units, settings, grid, r.out)
+        done += n
+        if bar is not None:
+            bar.update(n)
+        t_now = acc[ledger.AC_T]
+        for tp in psd_times:
+            if abs(tp * 86400.0 - t_now) <= 0.5 * dt and tp not in r.psd_snaps:
+                r.psd_snaps[tp] = r.bed_m.copy()
+
+
+def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_days: float | None = None,
+        progress=None, psd_times_days=None, chunk_steps: int | None = None) -> PBMResult:
+    """Run the PBM and return a :class:`~labreduce.pbm.results.PBMResult`.
+
+    Raises InputError (field ``simulation.dt_s``) when the thesis scheme is asked for Δt > Δt_max (Eq 6-26).
+    """
+    cfg = model.cfg
+    sim = cfg.simulation
+    scheme, dt = _scheme_and_step(sim, scheme, dt)
+    segs, t_end = _segments_until(cfg.schedule, t_days)
+    mid = model.mid
+    m_ref = cfg.initial_psd["mass_kg"]
+    bed_m = model.x0 * m_ref
+    bed_n = np.where(bed_m > 0, bed_m / mid ** 3, 0.0)
+    ncyc = len(cfg.cyclones)
+    # pre-processing of every segment at the initial state to size the stream arrays and check dt
+    s0 = [model.segment_setup(s, model.d32_of(bed_m), m_ref) for s in segs]
+    ne = int(np.searchsorted(mid, max(s.d_max_elut for s in s0), side="left"))
+    ne = max(1, min(ne + 1, model.N))
+    for s in s0:
+        _check_step(scheme, dt, s)
+    nlag_max = max(int(math.floor(max([s.tau_freeboard] + s.tau_cyc + s.tau_rec) / dt)) for s in s0)
+    slots = int(nlag_max * 1.5) + 4  # room for dead times that grow as the bed changes (h_bed in tau_freeboard)
+    save_every = max(1, int(round(sim["save_dt_s"] / dt)))
+    total_steps = sum(int(round((s.t_end_s - s.t_start_s) / dt)) for s in segs)
+    out = solver.Outputs(np.zeros(ledger.N_AC), np.zeros(ledger.N_FL, np.int64),
+                         np.full((total_steps // save_every + 2, ledger.N_SERIES), np.nan), np.zeros(100000),
+                         np.zeros(100000))
+    r = _Run(bed_m, bed_n, np.zeros(ne), deadtime.delay_lines(flowsheet.n_lines(ncyc), slots, ne), out,
+             {0.0: bed_m.copy()})  # rfrac: return fraction of the circulation loop per class (fast scheme)
+    grid = classes.size_grid(model.edges, *debris_cdfs(model))
+    settings = solver.Settings(dt, ne, ncyc, save_every)
+    psd_times = _psd_times(sim, psd_times_days, t_end)
+    u_mf_coef = fl.u_mf_coefficient(cfg.material["rho_p"], model.rho_g, model.mu_g, g=G_PBM)
     seg_info = []
     t0 = time.perf_counter()
     bar = progress(total=total_steps, desc=f"pbm {cfg.name}", unit="step") if progress else None
-    steps_done = 0
-    rho_p = cfg.material["rho_p"]
-    umf_factor = ((rho_p - model.rho_g) ** 0.934 * hydro.G_PBM ** 0.934) / (1110.0 * model.mu_g ** 0.87 *
-                                                                          model.rho_g ** 0.066)
     for si, seg in enumerate(segs):
-        mass_now = bed_m.sum()
-        st = model.segment_setup(seg, model.d32_of(bed_m), mass_now)
-        if scheme == "thesis" and dt > st.dt_max * (1 + 1e-12):
-            raise InputError(f"time step {dt:g} s exceeds dt_max = {st.dt_max:.4g} s (Eq 6-26) in schedule segment "
-                             f"{si}", field="simulation.dt_s", got=dt, expected=f"<= {st.dt_max:.4g}")
+        st = model.segment_setup(seg, model.d32_of(r.bed_m), r.bed_m.sum())
+        _check_step(scheme, dt, st, f"schedule segment {si}")
         seg_info.append(st)
-        taus = [st.tau_freeboard]
-        for c in range(ncyc):
-            taus += [st.tau_cyc[c], st.tau_cyc[c], st.tau_rec[c]]
+        taus = flowsheet.delay_times(st)
         # fast scheme: once any hold-up is shorter than the step, the whole circulation loop is quasi-steady
-        _retime_delays(buf_m, buf_n, ui, uf, qs_m, qs_n, carry_m, carry_n, taus, dt, first=(si == 0),
-                       all_quasi_steady=(scheme == "fast" and dt > min(taus)))
-        fp = np.zeros(core.N_FP)
-        fp[core.FP_DT] = dt
-        fp[core.FP_RHO_P] = rho_p
-        fp[core.FP_RHO_G] = model.rho_g
-        fp[core.FP_MU_G] = model.mu_g
-        fp[core.FP_G] = hydro.G_PBM
-        fp[core.FP_A_BED] = model.area
-        fp[core.FP_Q] = st.Q
-        fp[core.FP_U_SUP] = st.u_sup
-        fp[core.FP_RHO_BMF] = rho_p * (1 - st.eps_mf) + model.rho_g * st.eps_mf
-        fp[core.FP_D_OR] = seg.d_or
-        fp[core.FP_U_JET] = seg.u_jet
-        fp[core.FP_N_OR] = cfg.bed["n_or"]
-        fp[core.FP_R_JET] = st.R_jet
-        fp[core.FP_SLOPE_BB] = k.alpha_H_Kc2 * k.c_bb
-        fp[core.FP_U_MF_FIXED] = sim["u_mf_m_s"] or (st.u_mf if sim["hydrodynamics"] == "segment" else 0.0)
-        fp[core.FP_X_JET_FIXED] = st.X_jet
-        fp[core.FP_DMIN_JET] = st.d_min_jet
-        fp[core.FP_C_BETA] = k.c_beta
-        fp[core.FP_BETA_CYC] = k.beta_cyc
-        fp[core.FP_M_REF] = m_ref
-        fp[core.FP_TOL] = cfg.makeup["tolerance"]
-        fp[core.FP_RSUB] = sim["substep_limit"]
-        fp[core.FP_UMF_GB] = umf_factor
-        ip = np.zeros(core.N_IP, np.int64)
-        ip[core.IP_EXP] = 1 if scheme == "fast" else 0
-        ip[core.IP_HYDRO] = 1 if sim["hydrodynamics"] == "step" else 0
-        ip[core.IP_NE] = ne
-        ip[core.IP_NCYC] = ncyc
-        ip[core.IP_SUBTRACT] = 1 if sim["subtract_intercepts"] else 0
-        ip[core.IP_SAVE_EVERY] = save_every
-        ip[core.IP_MAKEUP] = 1 if cfg.makeup["tolerance"] < 1.0 else 0
-        cp = np.zeros((max(ncyc, 1), core.N_CP))
-        eta_v = np.zeros((max(ncyc, 1), ne))
-        for c, cyc in enumerate(cfg.cyclones):
-            cp[c, core.CP_SLOPE] = k.alpha_H_Kc2 * k.c_cyc * st.u_cyc_in[c] ** k.exp_u_cyc
-            cp[c, core.CP_B] = k.b_cyc
-            cp[c, core.CP_EXPD] = k.exp_d_cyc
-            cp[c, core.CP_EXPMU] = k.exp_mu_cyc
-            cp[c, core.CP_DMIN] = st.d_min_cyc[c] if cyc["attrition"] else 1.0
-            cp[c, core.CP_GASFLOW] = model.rho_g * st.Q
-            cp[c, core.CP_DSTAR_L] = st.mus[c]["d_star_l"]
-            cp[c, core.CP_KMAIN] = cyc["K_main"]
-            eta_v[c] = hydro.grade_efficiency(mid[:ne], st.mus[c]["d_star_v"], cyc["D_grade"])
-        k_entr = model.entrainment_coefficients(st, ne)
+        deadtime.retime(r.lines, taus, dt, first=(si == 0), all_quasi_steady=(scheme == "fast" and dt > min(taus)))
+        units = flowsheet.unit_parameters(model, st, scheme, ne, u_mf_coef)
         nseg = int(round((seg.t_end_s - seg.t_start_s) / dt))
-        chunk = chunk_steps or max(1, min(nseg, 20000))
-        done = 0
-        while done < nseg:
-            # stop at requested PSD snapshot times
-            t_now = acc[core.AC_T]
-            nxt = nseg - done
-            for tp in psd_times:
-                ts = tp * 86400.0
-                if ts > t_now + 0.5 * dt:
-                    nxt = min(nxt, max(1, int(round((ts - t_now) / dt))))
-                    break
-            n = min(chunk, nxt)
-            core.run_steps(n, bed_m, bed_n, buf_m, buf_n, ui, uf, hold, qs_m, qs_n, carry_m, carry_n, rfrac, fp, ip, cp, e3, mid, cdf1, cdf2,
-                           k_entr, eta_v, model.x0, acc, cflags, series, makeup_t, makeup_m)
-            done += n
-            steps_done += n
-            if bar is not None:
-                bar.update(n)
-            t_now = acc[core.AC_T]
-            for tp in psd_times:
-                if abs(tp * 86400.0 - t_now) <= 0.5 * dt and tp not in psd_snaps:
-                    psd_snaps[tp] = bed_m.copy()
+        _advance_segment(model, r, units, settings, grid, nseg, psd_times, chunk_steps or max(1, min(nseg, 20000)),
+                         bar)
     if bar is not None:
         bar.close()
-    wall = time.perf_counter() - t0
-    psd_snaps[acc[core.AC_T] / 86400.0] = bed_m.copy()
-    if cflags[core.FL_SUBSTEP]:
-        flags.append(Flag("substep", "bed", f"R_i dt exceeded {sim['substep_limit']:g} in {int(cflags[0])} class "
-                          f"updates; those were sub-stepped (1 - R dt/k)^k", "warning"))
-    if cflags[core.FL_ENTR_CLIP]:
-        flags.append(Flag("entrainment_clipped", "freeboard", f"entrainment would remove more than a class holds "
-                          f"in {int(cflags[1])} class updates; clipped to the class mass", "warning"))
-    if cflags[core.FL_CYC_CLIP]:
-        flags.append(Flag("cyclone_extent_clipped", "cyclone", f"cyclone extent per pass reached 1 in "
-                          f"{int(cflags[2])} class updates; clipped to 1", "warning"))
-    if cflags[core.FL_XJET_CLIP]:
-        flags.append(Flag("jet_exceeds_bed", "bed", "jet height exceeded the bed height; X_jet clipped to 1",
-                          "warning"))
-    nsave = int(acc[core.AC_NSAVE])
-    nmk = int(acc[core.AC_NMAKEUP])
-    holdups = {"bed": float(bed_m.sum()), "freeboard": _inventory(0, buf_m, ui, uf, qs_m, carry_m)}
-    for c, cyc in enumerate(cfg.cyclones):
-        holdups[cyc["name"]] = _inventory(1 + 3 * c, buf_m, ui, uf, qs_m, carry_m) + _inventory(2 + 3 * c, buf_m, ui, uf, qs_m, carry_m)
-        holdups[cfg.recycles[c]["name"]] = _inventory(3 + 3 * c, buf_m, ui, uf, qs_m, carry_m)
-    return PBMResult(model=model, scheme=scheme, dt=dt, steps=int(acc[core.AC_STEP]), wall_s=wall,
-                     t_end_s=float(acc[core.AC_T]), series=series[:nsave].copy(), segments=seg_info,
-                     psds=psd_snaps, bed_m=bed_m.copy(), bed_n=bed_n.copy(), holdups=holdups,
-                     mass_initial=m_ref, mass_makeup=float(acc[core.AC_MAKEUP]), mass_lost=float(acc[core.AC_LOST]),
-                     attrition={"jet": float(acc[core.AC_ATT_JET]), "bubbling_bed": float(acc[core.AC_ATT_BB]),
-                                "cyclone": float(acc[core.AC_ATT_CYC])},
+    return _result(model, r, scheme, dt, time.perf_counter() - t0, seg_info, m_ref, ne)
+
+
+def _result(model: Model, r: _Run, scheme: str, dt: float, wall: float, seg_info: list, m_ref: float,
+            ne: int) -> PBMResult:
+    acc, counts = r.out.acc, r.out.flags
+    r.psd_snaps[acc[ledger.AC_T] / 86400.0] = r.bed_m.copy()
+    nsave = int(acc[ledger.AC_NSAVE])
+    nmk = int(acc[ledger.AC_NMAKEUP])
+    makeup_t, makeup_m = r.out.makeup_t, r.out.makeup_m
+    return PBMResult(model=model, scheme=scheme, dt=dt, steps=int(acc[ledger.AC_STEP]), wall_s=wall,
+                     t_end_s=float(acc[ledger.AC_T]), series=r.out.series[:nsave].copy(), segments=seg_info,
+                     psds=r.psd_snaps, bed_m=r.bed_m.copy(), bed_n=r.bed_n.copy(),
+                     holdups=flowsheet.holdups(model.cfg, r.bed_m, r.lines), mass_initial=m_ref,
+                     mass_makeup=float(acc[ledger.AC_MAKEUP]), mass_lost=float(acc[ledger.AC_LOST]),
+                     attrition={"jet": float(acc[ledger.AC_ATT_JET]), "bubbling_bed": float(acc[ledger.AC_ATT_BB]),
+                                "cyclone": float(acc[ledger.AC_ATT_CYC])},
                      makeups=list(zip(makeup_t[:min(nmk, len(makeup_t))].tolist(),
                                       makeup_m[:min(nmk, len(makeup_m))].tolist())),
-                     n_makeups=nmk, flags=flags, guard_counts={"substeps": int(cflags[0]),
-                                                               "entrainment_clipped": int(cflags[1]),
-                                                               "cyclone_clipped": int(cflags[2]),
-                                                               "x_jet_clipped": int(cflags[3])},
+                     n_makeups=nmk, flags=_guard_flags(counts, model.cfg.simulation["substep_limit"]),
+                     guard_counts={"substeps": int(counts[0]), "entrainment_clipped": int(counts[1]),
+                                   "cyclone_clipped": int(counts[2]), "x_jet_clipped": int(counts[3])},
                      ne=ne)
-
-
-def _inventory(u, buf_m, ui, uf, qs_m, carry_m) -> float:
-    """Mass held by delay unit ``u``: lags 0..n−1 in full, lag n by its fraction f (see core), plus its carry."""
-    if ui[u, 2] == 1:
-        return float(qs_m[u].sum() + carry_m[u].sum())
-    L = buf_m.shape[1]
-    n, p = int(ui[u, 0]), int(ui[u, 1])
-    f = float(uf[u, 0])
-    tot = 0.0
-    for lag in range(n):
-        tot += buf_m[u, (p - lag) % L].sum()
-    tot += f * buf_m[u, (p - n) % L].sum()
-    return float(tot + carry_m[u].sum())
-
-
-def _pending(u, buf_m, buf_n, ui, uf, qs_m, qs_n):
-    if ui[u, 2] == 1:
-        return qs_m[u].copy(), qs_n[u].copy()
-    L = buf_m.shape[1]
-    n, p = int(ui[u, 0]), int(ui[u, 1])
-    f = float(uf[u, 0])
-    pm = np.zeros(buf_m.shape[2])
-    pn = np.zeros(buf_m.shape[2])
-    for lag in range(n):
-        pm += buf_m[u, (p - lag) % L]
-        pn += buf_n[u, (p - lag) % L]
-    pm += f * buf_m[u, (p - n) % L]
-    pn += f * buf_n[u, (p - n) % L]
-    return pm, pn
-
-
-def _retime_delays(buf_m, buf_n, ui, uf, qs_m, qs_n, carry_m, carry_n, taus, dt, first: bool,
-                   all_quasi_steady: bool = False):
-    """Set each delay unit's D = τ/Δt for a new segment. Content still in transit is moved to the unit's carry
-    (released with its next outflow), so a schedule change conserves mass exactly; the timing of that content
-    shifts by at most the old dead time, once per schedule change."""
-    L = buf_m.shape[1]
-    for u, tau in enumerate(taus):
-        D = tau / dt
-        if not first:
-            pm, pn = _pending(u, buf_m, buf_n, ui, uf, qs_m, qs_n)
-            carry_m[u] += pm
-            carry_n[u] += pn
-        buf_m[u] = 0.0
-        buf_n[u] = 0.0
-        qs_m[u] = 0.0
-        qs_n[u] = 0.0
-        if D < 1.0 or all_quasi_steady:
-            ui[u, 0], ui[u, 2] = 0, 1
-            uf[u, 0], uf[u, 1] = 0.0, D
-        else:
-            n = min(int(math.floor(D + 1e-12)), L - 2)
-            f = min(max(D - n, 0.0), 1.0)
-            if f < 1e-12:
-                f = 0.0
-            ui[u, 0], ui[u, 2] = n, 0
-            uf[u, 0], uf[u, 1] = f, D

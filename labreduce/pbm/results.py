@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.pbm import core
+from labreduce.pbm import ledger
 
 
 def _d32(m, d):
@@ -98,7 +98,7 @@ class PBMResult:
     def time_series(self) -> pd.DataFrame:
         """Saved rows: inventories per unit, loss/elutriation/circulation/attrition rates (interval means),
         cyclone efficiency, make-up mass, bed/elutriate/loss Sauter and bed d43."""
-        df = pd.DataFrame(self.series, columns=core.SERIES_COLUMNS)
+        df = pd.DataFrame(self.series, columns=ledger.SERIES_COLUMNS)
         df.insert(1, "t_days", df["t_s"] / 86400.0)
         return df
 

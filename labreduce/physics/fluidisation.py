@@ -19,8 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 G = 9.81  # m s^-2; the thesis uses 9.81 in Ch. 5 and 9.8 in Ch. 6 tables
+G_PBM = 9.8  # m s^-2, the g of Ch. 6 (Tables 6-2/6-4), used by the PBM
 R_GAS = 8.314462618  # J mol^-1 K^-1
 ROOM_T = 298.15  # K; Ch. 6 Table 6-2 states "room" as 25 °C
 ATM = 101325.0  # Pa
@@ -146,6 +148,15 @@ def archimedes_number(d_p: float, rho_p: float, rho_g: float, mu_g: float, g: fl
     return g * d_p ** 3 * rho_g * (rho_p - rho_g) / mu_g ** 2
 
 
+#: exponent of d_p in the Baeyens & Geldart correlation (Eq 5-22)
+BG_SIZE_EXPONENT = 1.8
+
+
+def _baeyens_geldart_terms(rho_p, rho_g, mu_g, g):
+    """Numerator (ρ_p − ρ_f)^0.934 g^0.934 and denominator 1110 μ_f^0.87 ρ_f^0.066 of Eq 5-22 (corrected)."""
+    return (rho_p - rho_g) ** 0.934 * g ** 0.934, 1110.0 * mu_g ** 0.87 * rho_g ** 0.066
+
+
 def u_mf_baeyens_geldart(d_p: float, rho_p: float, rho_g: float, mu_g: float, g: float = G) -> float:
     """Minimum fluidisation velocity by Baeyens & Geldart (1986), thesis Eq 5-22 with its typo corrected.
 
@@ -166,7 +177,23 @@ def u_mf_baeyens_geldart(d_p: float, rho_p: float, rho_g: float, mu_g: float, g:
     float
         u_mf [m s⁻¹] (0.069 F-CLC, Table 5-2; 0.086 for 294.7 µm, Table 6-4).
     """
-    return ((rho_p - rho_g) ** 0.934 * g ** 0.934 * d_p ** 1.8) / (1110.0 * mu_g ** 0.87 * rho_g ** 0.066)
+    num, den = _baeyens_geldart_terms(rho_p, rho_g, mu_g, g)
+    return num * d_p ** BG_SIZE_EXPONENT / den
+
+
+def u_mf_coefficient(rho_p: float, rho_g: float, mu_g: float, g: float = G) -> float:
+    """Size-independent factor C of Eq 5-22, u_mf = C d_p^1.8 [m^-0.8 s^-1] (Baeyens & Geldart 1986).
+
+    The PBM evaluates u_mf every step as :func:`u_mf_from_coefficient` ``(C, d32)``; C depends only on the
+    material and the gas, so it is computed once per run."""
+    num, den = _baeyens_geldart_terms(rho_p, rho_g, mu_g, g)
+    return num / den
+
+
+@njit(cache=True)
+def u_mf_from_coefficient(coefficient: float, d_p: float) -> float:
+    """u_mf = C d_p^1.8 [m s⁻¹] (Eq 5-22) with C from :func:`u_mf_coefficient` and d_p [m]; numba-compiled."""
+    return coefficient * d_p ** BG_SIZE_EXPONENT
 
 
 @dataclass
@@ -295,12 +322,19 @@ def merry_jet_height(d_or: float, u_jet: float, rho_g: float, rho_p: float, d_p:
     Returns
     -------
     float
-        h_jet [m] (0 for u_jet = 0).
+        h_jet [m] (0 for u_jet = 0; negative below the velocity where the bracket vanishes, which the PBM
+        clips to 0).
+
+    The PBM calls the numba-compiled :data:`merry_jet_height_compiled` of this same definition.
     """
     if u_jet <= 0:
         return 0.0
     froude = u_jet ** 2 / (g * d_or)
     return float(d_or * 5.2 * (rho_g * d_or / (rho_p * d_p)) ** 0.3 * (1.3 * froude ** 0.2 - 1.0))
+
+
+#: :func:`merry_jet_height` compiled by numba for the PBM's bed unit (one definition, two callers)
+merry_jet_height_compiled = njit(cache=True)(merry_jet_height)
 
 
 def orifice_flow(u_jet: float, d_or: float, n_or: int = 1) -> float:
