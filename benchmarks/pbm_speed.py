@@ -6,16 +6,27 @@ Prints steps/s, wall time and the ratio to the thesis's Matlab code (150 steps/s
   3. the fast scheme (bar: <= 2 s; bed d32, d43 and mass lost within 0.5 % of (2), same number of make-ups).
 
     python benchmarks/pbm_speed.py [--days 10] [--fast-dt 60] [--skip-reference] [--json]
+    python benchmarks/pbm_speed.py --against REV [--days 0.5] [--repeats 3] [--json]
 
 Numba compilation is done (and cached) by a short warm-up run before timing. Wall and CPU (process) time are
 both printed: on a shared machine the CPU time is the one-core figure.
+
+``--against REV`` times this tree against the package of git revision REV side by side: REV is extracted with
+``git archive`` into a temporary folder and each run (thesis scheme Δt 0.5 s, fast scheme Δt ``--fast-dt``) is
+timed in a fresh subprocess with PYTHONPATH on one tree or the other, alternating old/new ``--repeats`` times;
+the best CPU time of each is compared (ratio new/old; 1.10 is the 10 % regression limit).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import subprocess
+import sys
+import tarfile
+import tempfile
 import time
+from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
@@ -44,13 +55,79 @@ def row(label, res, wall):
             "makeups": res.n_makeups, "mass_balance_rel_error": res.mass_balance_rel_error}
 
 
+REPO = Path(__file__).resolve().parents[1]
+
+
+def worker(scheme: str, dt: float, days: float) -> dict:
+    """One timed run of cfb-3 in this process (after a warm-up that loads the numba cache)."""
+    pbm.run_case("cfb-3", scheme=scheme, dt=dt, t_days=min(days, 0.001 if scheme == "thesis" else 0.01))
+    res, wall = timed(scheme, dt, days)
+    return {"wall_s": wall, "cpu_s": res.cpu_s, "steps": res.steps, "bed_d32_um": res.bed_d32_um,
+            "mass_lost": res.mass_lost, "package": pbm.__file__}
+
+
+def extract(rev: str, dest: Path) -> Path:
+    """The ``labreduce`` package of git revision ``rev`` extracted into ``dest`` (``git archive``)."""
+    tar = dest / "rev.tar"
+    with open(tar, "wb") as f:
+        subprocess.run(["git", "-C", str(REPO), "archive", rev, "labreduce"], stdout=f, check=True)
+    with tarfile.open(tar) as t:
+        t.extractall(dest, filter="data")
+    return dest
+
+
+def _timed_in(tree: Path, scheme: str, dt: float, days: float) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree), NUMBA_NUM_THREADS="1", LABREDUCE_NO_PROGRESS="1")
+    out = subprocess.run([sys.executable, __file__, "--worker", scheme, str(dt), str(days)], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool) -> int:
+    """Time this tree against revision ``rev`` side by side (alternating subprocesses); print both and the ratio."""
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="pbm_speed_") as tmp:
+        old = extract(rev, Path(tmp))
+        for label, scheme, dt in (("thesis dt=0.5 s", "thesis", 0.5), (f"fast dt={fast_dt:g} s", "fast", fast_dt)):
+            runs = {"old": [], "new": []}
+            for _ in range(repeats):
+                runs["old"].append(_timed_in(old, scheme, dt, days))
+                runs["new"].append(_timed_in(REPO, scheme, dt, days))
+            best = {k: min(v, key=lambda r: r["cpu_s"]) for k, v in runs.items()}
+            same = all(best["old"][k] == best["new"][k] for k in ("steps", "bed_d32_um", "mass_lost"))
+            rows.append({"run": label, "days": days, "steps": best["new"]["steps"], "repeats": repeats,
+                         "old_cpu_s": best["old"]["cpu_s"], "new_cpu_s": best["new"]["cpu_s"],
+                         "old_wall_s": min(r["wall_s"] for r in runs["old"]),
+                         "new_wall_s": min(r["wall_s"] for r in runs["new"]),
+                         "ratio_cpu_new_over_old": best["new"]["cpu_s"] / best["old"]["cpu_s"],
+                         "identical_results": same})
+    if as_json:
+        print(json.dumps({"against": rev, "rows": rows}, indent=2))
+        return 0
+    print(f"cfb-3, {days:g} days, 490 classes: this tree against {rev} (best CPU time of {repeats}, alternating)")
+    for r in rows:
+        print(f"  {r['run']:<18} {r['steps']:>8} steps  old {r['old_cpu_s']:7.2f} s CPU ({r['old_wall_s']:.2f} s wall)"
+              f"  new {r['new_cpu_s']:7.2f} s CPU ({r['new_wall_s']:.2f} s wall)  ratio new/old "
+              f"{r['ratio_cpu_new_over_old']:.3f}  results identical: {r['identical_results']}")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--days", type=float, default=10.0)
+    ap.add_argument("--days", type=float, default=None, help="simulated days (default 10; 0.5 with --against)")
     ap.add_argument("--fast-dt", type=float, default=60.0)
     ap.add_argument("--skip-reference", action="store_true", help="skip the dt = 0.1 s thesis run")
+    ap.add_argument("--against", metavar="REV", help="time this tree against git revision REV side by side")
+    ap.add_argument("--repeats", type=int, default=3, help="with --against: runs of each tree (alternating)")
+    ap.add_argument("--worker", nargs=3, metavar=("SCHEME", "DT", "DAYS"), help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
+    if a.worker:
+        print(json.dumps(worker(a.worker[0], float(a.worker[1]), float(a.worker[2]))))
+        return 0
+    if a.against:
+        return against(a.against, a.days or 0.5, a.fast_dt, a.repeats, a.json)
+    a.days = a.days or 10.0
     pbm.run_case("cfb-3", scheme="thesis", dt=0.5, t_days=0.001)  # compile / load the numba cache
     pbm.run_case("cfb-3", scheme="fast", dt=a.fast_dt, t_days=0.01)
     rows = []

@@ -17,9 +17,16 @@ settings and the paths written; the human text and the progress bar go to stderr
 """
 from __future__ import annotations
 
+import argparse
+import importlib.util
 import runpy
 import sys
 from pathlib import Path
+
+from labreduce.cli.main import CommandError, emit, progress
+from labreduce.core.io import dumps_json, save_figure
+from labreduce.pbm import grid as pbm_grid
+from labreduce.reports import render_result_report
 
 # ------------------------------------------------------------------------------------------------ script helpers
 # used by the benchmarks/*.py scripts so that each prints one JSON document on stdout with --json
@@ -29,8 +36,6 @@ def script_arguments(argv, description: str, full: int, quick: int, unit: str, o
     """The options every Monte Carlo script takes, parsed: ``--repeats`` (``full`` by default, ``quick`` with
     ``--quick``; an explicit value wins), ``--quick``, ``--out`` (``out_default``) and ``--json``. Returns
     ``(parser, args)`` with ``args.repeats`` resolved (usage error, exit 2, below 1)."""
-    import argparse
-
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=None,
                     help=f"{unit} (default {full}; overrides --quick)")
@@ -47,8 +52,6 @@ def script_arguments(argv, description: str, full: int, quick: int, unit: str, o
 def load_generator(name: str):
     """The repository's example-data generator ``scripts/generate_<name>.py`` as a module (the Monte Carlo
     benchmarks draw their synthetic campaigns with it)."""
-    import importlib.util
-
     path = Path(__file__).resolve().parents[2] / "scripts" / f"generate_{name}.py"
     spec = importlib.util.spec_from_file_location(f"generate_{name}", path)
     mod = importlib.util.module_from_spec(spec)
@@ -83,19 +86,14 @@ def table_doc(df, columns: dict) -> dict:
 
 def print_doc(doc: dict) -> None:
     """The one JSON document on stdout (NaN/inf as null, numpy scalars as numbers)."""
-    from labreduce.core.io import dumps_json
-
     sys.stdout.write(dumps_json(doc) + "\n")
     sys.stdout.flush()
 
 
 def cmd_pbm(args) -> int:
-    import matplotlib
+    import matplotlib  # heavy: loaded only by the charting command
 
     matplotlib.use("Agg")
-    from labreduce.pbm import grid as pbm_grid
-    from labreduce.cli.main import emit, progress
-    from labreduce.core.io import save_figure
 
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     results = []
@@ -118,8 +116,6 @@ def cmd_pbm(args) -> int:
     written = [str(out / n) for n in ("work_precision.json", "work_precision.csv", "work_precision.png",
                                       "class_count.png")]
     if args.report:
-        from labreduce.reports import render_result_report
-
         written.append(str(render_result_report(pbm_grid.make_result(results), out / "work_precision_report.pdf",
                                                 title="PBM work-precision")))
     doc = {"summary": pbm_grid.summarise(results), "class_count_sentence": pbm_grid.class_count_sentence(results),
@@ -129,9 +125,6 @@ def cmd_pbm(args) -> int:
 
 
 def cmd_grid(args) -> int:
-    from labreduce.pbm import grid as pbm_grid
-    from labreduce.cli.main import emit
-
     n, dt, scheme = pbm_grid.choose_grid(args.tolerance, metrics=args.metrics, case=args.case)
     doc = {"tolerance": args.tolerance, "metrics": args.metrics, "n_classes": n, "dt_s": dt, "scheme": scheme}
     emit(args, doc, f"within {100 * args.tolerance:g} % ({args.metrics}): {scheme} scheme, dt {dt:g} s, {n} classes")
@@ -140,8 +133,6 @@ def cmd_grid(args) -> int:
 
 def _script(name: str):
     def run(args) -> int:
-        from labreduce.cli.main import CommandError
-
         path = Path(__file__).resolve().parents[2] / "benchmarks" / name
         if not path.is_file():
             raise CommandError(f"{name} is a repository benchmark (not installed): {path} not found")

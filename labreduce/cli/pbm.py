@@ -2,26 +2,30 @@
 measured final bed PSD, list the named cases."""
 from __future__ import annotations
 
+import sys
 import warnings
 from pathlib import Path
 
+import pandas as pd
+
+from labreduce import kernels as kmod
+from labreduce import pbm
 from labreduce.cli.main import CommandError, emit, progress
-from labreduce.core.errors import InputError
+from labreduce.core.errors import Flag, InputError
+from labreduce.core.io import save_figure, write_csv, write_json
+from labreduce.kernels import check_validity
+from labreduce.kinds.jet.validation import _history_material, validate
+from labreduce.pbm import cases
+from labreduce.pbm.grid import choose_grid
+from labreduce.pbm.kernels import from_kernel_set, thesis_kernels
+from labreduce.pbm.model import build, run
 
 
 def _kernels(args, material: str | None = None):
     """(AttritionKernels or None, kernel set or None, source text) from ``--kernels FILE`` (the kernels of
     ``material`` where the file holds several materials)."""
     if not getattr(args, "kernels", None):
-        try:
-            from labreduce import kernels as kmod
-
-            return None, kmod.thesis_kernels(), None
-        except Exception:  # noqa: BLE001 - the kernel package is optional for the PBM
-            return None, None, None
-    from labreduce import kernels as kmod
-    from labreduce.pbm.kernels import from_kernel_set
-
+        return None, kmod.thesis_kernels(), None
     ks = kmod.load(Path(args.kernels))
     k, _ = from_kernel_set(ks, material=material)
     return k, ks, f"file {args.kernels}"
@@ -35,8 +39,6 @@ def _check_validity(ks, result_or_segments, strict: bool, cfg) -> list[str]:
     by_type = {}
     for k in ks:
         by_type.setdefault(k.type, k)
-    from labreduce.kernels import check_validity
-
     segs = result_or_segments
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -52,8 +54,6 @@ def _check_validity(ks, result_or_segments, strict: bool, cfg) -> list[str]:
 
 
 def _config(args):
-    from labreduce import pbm
-
     if bool(args.case) == bool(args.config):
         raise CommandError("give exactly one of --case NAME or --config FILE.toml")
     if args.case:
@@ -87,8 +87,6 @@ def _numerics_from_accuracy(args, cfg) -> None:
         acc = DEFAULT_ACCURACY
     if acc is None:
         return
-    from labreduce.pbm.grid import choose_grid
-
     n, dt, scheme = choose_grid(acc, metrics="all")
     if args.scheme is None or args.scheme == scheme:
         args.dt = dt if args.dt is None else args.dt
@@ -98,8 +96,6 @@ def _numerics_from_accuracy(args, cfg) -> None:
 
 
 def _run(args, cfg) -> int:
-    from labreduce.pbm.model import build, run
-
     _numerics_from_accuracy(args, cfg)
     if args.classes is not None:
         if args.classes < 2:
@@ -120,15 +116,11 @@ def _run(args, cfg) -> int:
                              got=args.psd_days) from None
     res = run(model, scheme=args.scheme, dt=args.dt, t_days=args.days, progress=progress, psd_times_days=psd_days)
     msgs = _check_validity(ks, res.segments, False, cfg)
-    from labreduce.core.errors import Flag
-
     for m in dict.fromkeys(msgs):
         res.flags.append(Flag("kernel_validity", "kernels", m, "warning"))
     if args.out:
         res.write(Path(args.out), figures=not args.no_figures, report=args.report)
     if args.json:  # the JSON keeps the documented keys; its warnings go to stderr, as in text mode's report
-        import sys
-
         for f in res.flags:
             print(f"labreduce: warning: [{f.kind}] {f.where}: {f.message}", file=sys.stderr)
     emit(args, res.to_json(), res.report())
@@ -136,23 +128,14 @@ def _run(args, cfg) -> int:
 
 
 def cmd_validate(args) -> int:
-    from labreduce.kinds.jet.validation import validate
-
-    from labreduce.kinds.jet.validation import _history_material
-
     k, ks, src = _kernels(args, material=_history_material(args.history))
     if k is None:
-        from labreduce.pbm.kernels import thesis_kernels
-
         k, src = thesis_kernels("table6-2"), "thesis Table 6-2"
     v = validate(args.initial_psd, args.final_psd, args.history, k, scheme=args.scheme, dt=args.dt,
                  kernel_source=src, progress=progress)
     if args.strict and ks is not None:
         _check_validity(ks, v.run.segments, True, v.run.model.cfg)
     if args.out:
-        from labreduce.core.io import save_figure, write_csv, write_json
-        import pandas as pd
-
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         write_json(out / "validation.json", v.to_json())
@@ -167,8 +150,6 @@ def cmd_validate(args) -> int:
 
 
 def cmd_cases(args) -> int:
-    from labreduce.pbm import cases
-
     names = cases.case_names()
     emit(args, {"cases": names}, "\n".join(cases.describe(n) for n in names))
     return 0

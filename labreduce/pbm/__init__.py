@@ -10,6 +10,7 @@ from __future__ import annotations
 from labreduce.pbm.config import FlowsheetConfig, load_toml, parse
 from labreduce.pbm.kernels import AttritionKernels, from_kernel_set, thesis_kernels
 from labreduce.pbm.cases import case_names, get_case
+from labreduce.pbm.model import build, run
 
 
 def load_config(path) -> FlowsheetConfig:
@@ -27,8 +28,6 @@ def build_case(name: str, **overrides) -> FlowsheetConfig:
 def run_config(cfg: FlowsheetConfig, kernels: AttritionKernels | None = None, *, scheme=None, dt=None,
                t_days=None, n_classes=None, progress=None, kernel_source=None):
     """Build and run a flowsheet; returns a :class:`labreduce.pbm.results.PBMResult`."""
-    from labreduce.pbm.model import build, run
-
     m = build(cfg, kernels, n_classes=n_classes, kernel_source=kernel_source)
     return run(m, scheme=scheme, dt=dt, t_days=t_days, progress=progress)
 

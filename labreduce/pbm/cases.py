@@ -8,6 +8,8 @@ from __future__ import annotations
 import copy
 from importlib import resources
 
+import numpy as np
+
 from labreduce.core.errors import InputError
 
 #: Table 6-5 rows: (Δt [s], u_jet [m/s], breakability multiplier); all 10 days, loss tolerance 100 %.
@@ -96,8 +98,6 @@ def validation_case() -> dict:
 def validation_edges_um() -> list[float]:
     """82 laser-diffraction classes to 735 µm (log-spaced, 20 per decade as a Mastersizer 3000; Table 6-2 gives
     only N = 82, d_max 735 µm and "variable" span): first class from 0."""
-    import numpy as np
-
     top = 735.0
     uppers = top / 10 ** (np.arange(81, -1, -1) / 20.0)
     return [0.0] + [float(u) for u in uppers]

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from labreduce.core.errors import InputError
+from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping
 
 BED_DEFAULTS = {"name": "bed", "d_bed": 0.1, "h_tot": 0.986, "n_or": 1, "d_or": 0.005, "u_jet": 55.0,
                 "q_pb": 0.0, "eps_mf": None, "entrainment": "choi", "choi_a": 1.0}
@@ -147,6 +148,29 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
         if k not in TOP_KEYS:
             raise InputError(f"unknown top-level key '{k}'", field=k, expected="one of " + ", ".join(sorted(TOP_KEYS)))
     name = str(raw.get("name", "custom"))
+    sim = _simulation(raw)
+    mat = _section(raw, "material", MATERIAL_DEFAULTS, "material")
+    mat["rho_p"] = _num(mat["rho_p"], "material.rho_p", positive=True)
+    mat["breakability"] = _num(mat["breakability"], "material.breakability", positive=True)
+    gas = _gas(raw)
+    kernel_set = raw.get("kernel_set", "table6-4")
+    if kernel_set not in ("table6-4", "table6-2"):
+        raise InputError("unknown kernel set", field="kernel_set", got=kernel_set, expected="table6-4 or table6-2")
+    kov = raw.get("kernels", {}) or {}
+    if not isinstance(kov, dict):
+        raise InputError("expected a table", field="kernels")
+    kernels_from_mapping(AttritionKernels(), kov)  # names and values checked here, applied in build
+    psd = _initial_psd(raw)
+    mk = _section(raw, "makeup", MAKEUP_DEFAULTS, "makeup")
+    mk["tolerance"] = _num(mk["tolerance"], "makeup.tolerance", positive=True)
+    bed, cyclones, recycles = _units(raw.get("units"))
+    schedule = _schedule(raw.get("schedule"), bed, sim)
+    return FlowsheetConfig(name=name, raw=raw, simulation=sim, material=mat, gas=gas, kernel_set=kernel_set,
+                           kernel_overrides=kov, initial_psd=psd, makeup=mk, bed=bed, cyclones=cyclones,
+                           recycles=recycles, schedule=schedule, source=source)
+
+
+def _simulation(raw: dict) -> dict:
     sim = _section(raw, "simulation", SIM_DEFAULTS, "simulation")
     if sim["scheme"] not in ("thesis", "fast"):
         raise InputError("unknown scheme", field="simulation.scheme", got=sim["scheme"], expected="thesis or fast")
@@ -170,9 +194,10 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     if sim["psd_times_days"] is not None:
         for i, t in enumerate(sim["psd_times_days"]):
             _num(t, f"simulation.psd_times_days[{i}]", nonneg=True)
-    mat = _section(raw, "material", MATERIAL_DEFAULTS, "material")
-    mat["rho_p"] = _num(mat["rho_p"], "material.rho_p", positive=True)
-    mat["breakability"] = _num(mat["breakability"], "material.breakability", positive=True)
+    return sim
+
+
+def _gas(raw: dict) -> dict:
     gas = _section(raw, "gas", GAS_DEFAULTS, "gas")
     gas["T_K"] = _num(gas["T_K"], "gas.T_K", positive=True)
     gas["P_Pa"] = _num(gas["P_Pa"], "gas.P_Pa", positive=True)
@@ -180,15 +205,10 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     gas["mu"] = _num(gas["mu"], "gas.mu", positive=True, allow_none=True)
     if str(gas["name"]).lower() not in ("air", "n2", "nitrogen") and (gas["rho"] is None or gas["mu"] is None):
         raise InputError("unknown gas; give rho and mu", field="gas.name", got=gas["name"])
-    kernel_set = raw.get("kernel_set", "table6-4")
-    if kernel_set not in ("table6-4", "table6-2"):
-        raise InputError("unknown kernel set", field="kernel_set", got=kernel_set, expected="table6-4 or table6-2")
-    kov = raw.get("kernels", {}) or {}
-    if not isinstance(kov, dict):
-        raise InputError("expected a table", field="kernels")
-    from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping
+    return gas
 
-    kernels_from_mapping(AttritionKernels(), kov)  # names and values checked here, applied in build
+
+def _initial_psd(raw: dict) -> dict:
     psd = _section(raw, "initial_psd", PSD_DEFAULTS, "initial_psd")
     psd["mass_kg"] = _num(psd["mass_kg"], "initial_psd.mass_kg", positive=True)
     if psd["kind"] not in ("gaussian", "table", "file"):
@@ -211,10 +231,76 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     else:
         if not psd["path"]:
             raise InputError("a file PSD needs a path", field="initial_psd.path")
-    mk = _section(raw, "makeup", MAKEUP_DEFAULTS, "makeup")
-    mk["tolerance"] = _num(mk["tolerance"], "makeup.tolerance", positive=True)
+    return psd
 
-    units = raw.get("units")
+
+def _bed(d: dict, i: int, where: str, bed) -> dict:
+    """Validate a ``type = "bed"`` unit table (already merged with BED_DEFAULTS)."""
+    if bed is not None:
+        raise InputError("only one bed per flowsheet is supported", field=f"{where}.type")
+    if i != 0:
+        raise InputError("the bed must be the first unit (flow order)", field=f"{where}.type")
+    for k in ("d_bed", "h_tot", "d_or"):
+        d[k] = _num(d[k], f"{where}.{k}", positive=True)
+    d["n_or"] = _num(d["n_or"], f"{where}.n_or", nonneg=True, integer=True)
+    d["u_jet"] = _num(d["u_jet"], f"{where}.u_jet", nonneg=True)
+    d["q_pb"] = _num(d["q_pb"], f"{where}.q_pb", nonneg=True)
+    d["choi_a"] = _num(d["choi_a"], f"{where}.choi_a", nonneg=True)
+    if d["eps_mf"] is not None:
+        d["eps_mf"] = _num(d["eps_mf"], f"{where}.eps_mf", positive=True)
+        if d["eps_mf"] >= 1:
+            raise InputError("voidage must be below 1", field=f"{where}.eps_mf")
+    if d["entrainment"] not in ("choi", "none"):
+        raise InputError("unknown entrainment model", field=f"{where}.entrainment", got=d["entrainment"])
+    if d["d_or"] >= d["d_bed"]:
+        raise InputError("orifice larger than the bed", field=f"{where}.d_or")
+    return d
+
+
+def _cyclone(d: dict, where: str, bed) -> dict:
+    """Validate a ``type = "cyclone"`` unit table (already merged with CYCLONE_DEFAULTS)."""
+    if bed is None:
+        raise InputError("a cyclone must come after the bed", field=f"{where}.type")
+    for k in ("a_in", "b_in", "d_cyc", "d_exit", "d_vf", "h_body", "h_vf", "h_tot", "lambda_0", "K_main"):
+        d[k] = _num(d[k], f"{where}.{k}", positive=True)
+    d["L_inlet"] = _num(d["L_inlet"], f"{where}.L_inlet", nonneg=True)
+    d["D_grade"] = _num(d["D_grade"], f"{where}.D_grade", positive=True)
+    if d["D_grade"] <= 1:
+        raise InputError("grade-efficiency width D must exceed 1", field=f"{where}.D_grade")
+    if d["h_cyc_tau"] not in ("total", "body"):
+        raise InputError("h_cyc_tau must be total or body", field=f"{where}.h_cyc_tau")
+    if d["d_vf"] >= d["d_cyc"] or d["b_in"] >= d["d_cyc"] / 2 or d["d_exit"] >= d["d_cyc"]:
+        raise InputError("inconsistent cyclone geometry (vortex finder, inlet or exit too wide)",
+                         field=f"{where}.d_cyc")
+    if d["h_body"] >= d["h_tot"] or d["h_vf"] >= d["h_tot"]:
+        raise InputError("cyclone body and vortex finder must be shorter than the cyclone",
+                         field=f"{where}.h_tot")
+    return d
+
+
+def _unit_table(u, i: int, names: set) -> dict:
+    """A ``[[units]]`` table merged with its type's defaults (unknown type or key, duplicate name rejected)."""
+    where = f"units[{i}]"
+    if not isinstance(u, dict):
+        raise InputError("expected a table", field=where)
+    t = u.get("type")
+    if t not in UNIT_TYPES:
+        raise InputError(f"unknown unit type '{t}'", field=f"{where}.type", expected="bed, cyclone or recycle")
+    d = copy.deepcopy(UNIT_TYPES[t])
+    for k in u:
+        if k != "type" and k not in d:
+            raise InputError(f"unknown key '{k}' for a {t}", field=f"{where}.{k}",
+                             expected="one of " + ", ".join(sorted(d)))
+    d.update({k: v for k, v in u.items() if k != "type"})
+    d["type"] = t
+    if d["name"] in names:
+        raise InputError("duplicate unit name", field=f"{where}.name", got=d["name"])
+    names.add(d["name"])
+    return d
+
+
+def _units(units) -> tuple[dict, list, list]:
+    """The bed, the cyclones in series and their recycle legs (in cyclone order) of the ``[[units]]`` list."""
     if not units or not isinstance(units, list):
         raise InputError("a flowsheet needs a list of units (at least one bed)", field="units")
     bed = None
@@ -222,67 +308,22 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     names = set()
     for i, u in enumerate(units):
         where = f"units[{i}]"
-        if not isinstance(u, dict):
-            raise InputError("expected a table", field=where)
-        t = u.get("type")
-        if t not in UNIT_TYPES:
-            raise InputError(f"unknown unit type '{t}'", field=f"{where}.type", expected="bed, cyclone or recycle")
-        d = copy.deepcopy(UNIT_TYPES[t])
-        for k in u:
-            if k != "type" and k not in d:
-                raise InputError(f"unknown key '{k}' for a {t}", field=f"{where}.{k}",
-                                 expected="one of " + ", ".join(sorted(d)))
-        d.update({k: v for k, v in u.items() if k != "type"})
-        d["type"] = t
-        if d["name"] in names:
-            raise InputError("duplicate unit name", field=f"{where}.name", got=d["name"])
-        names.add(d["name"])
-        if t == "bed":
-            if bed is not None:
-                raise InputError("only one bed per flowsheet is supported", field=f"{where}.type")
-            if i != 0:
-                raise InputError("the bed must be the first unit (flow order)", field=f"{where}.type")
-            for k in ("d_bed", "h_tot", "d_or"):
-                d[k] = _num(d[k], f"{where}.{k}", positive=True)
-            d["n_or"] = _num(d["n_or"], f"{where}.n_or", nonneg=True, integer=True)
-            d["u_jet"] = _num(d["u_jet"], f"{where}.u_jet", nonneg=True)
-            d["q_pb"] = _num(d["q_pb"], f"{where}.q_pb", nonneg=True)
-            d["choi_a"] = _num(d["choi_a"], f"{where}.choi_a", nonneg=True)
-            if d["eps_mf"] is not None:
-                d["eps_mf"] = _num(d["eps_mf"], f"{where}.eps_mf", positive=True)
-                if d["eps_mf"] >= 1:
-                    raise InputError("voidage must be below 1", field=f"{where}.eps_mf")
-            if d["entrainment"] not in ("choi", "none"):
-                raise InputError("unknown entrainment model", field=f"{where}.entrainment", got=d["entrainment"])
-            if d["d_or"] >= d["d_bed"]:
-                raise InputError("orifice larger than the bed", field=f"{where}.d_or")
-            d["index"] = i
-            bed = d
-        elif t == "cyclone":
-            if bed is None:
-                raise InputError("a cyclone must come after the bed", field=f"{where}.type")
-            for k in ("a_in", "b_in", "d_cyc", "d_exit", "d_vf", "h_body", "h_vf", "h_tot", "lambda_0", "K_main"):
-                d[k] = _num(d[k], f"{where}.{k}", positive=True)
-            d["L_inlet"] = _num(d["L_inlet"], f"{where}.L_inlet", nonneg=True)
-            d["D_grade"] = _num(d["D_grade"], f"{where}.D_grade", positive=True)
-            if d["D_grade"] <= 1:
-                raise InputError("grade-efficiency width D must exceed 1", field=f"{where}.D_grade")
-            if d["h_cyc_tau"] not in ("total", "body"):
-                raise InputError("h_cyc_tau must be total or body", field=f"{where}.h_cyc_tau")
-            if d["d_vf"] >= d["d_cyc"] or d["b_in"] >= d["d_cyc"] / 2 or d["d_exit"] >= d["d_cyc"]:
-                raise InputError("inconsistent cyclone geometry (vortex finder, inlet or exit too wide)",
-                                 field=f"{where}.d_cyc")
-            if d["h_body"] >= d["h_tot"] or d["h_vf"] >= d["h_tot"]:
-                raise InputError("cyclone body and vortex finder must be shorter than the cyclone",
-                                 field=f"{where}.h_tot")
-            d["index"] = i
-            cyclones.append(d)
+        d = _unit_table(u, i, names)
+        if d["type"] == "bed":
+            bed = _bed(d, i, where, bed)
+        elif d["type"] == "cyclone":
+            cyclones.append(_cyclone(d, where, bed))
         else:
             d["h_rec"] = _num(d["h_rec"], f"{where}.h_rec", positive=True)
-            d["index"] = i
             recycles.append(d)
+        d["index"] = i
     if bed is None:
         raise InputError("a flowsheet needs a bed", field="units")
+    return bed, cyclones, _recycles_by_cyclone(cyclones, recycles)
+
+
+def _recycles_by_cyclone(cyclones: list, recycles: list) -> list:
+    """Each cyclone's one recycle leg, in cyclone order (``from`` defaults to the only cyclone)."""
     cyc_names = [c["name"] for c in cyclones]
     by_cyc = {}
     for r in recycles:
@@ -299,11 +340,7 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
         if c["name"] not in by_cyc:
             raise InputError("each cyclone needs a recycle leg returning its underflow to the bed",
                              field=f"units[{c['index']}].name", got=c["name"])
-    recycles = [by_cyc[c["name"]] for c in cyclones]
-    schedule = _schedule(raw.get("schedule"), bed, sim)
-    return FlowsheetConfig(name=name, raw=raw, simulation=sim, material=mat, gas=gas, kernel_set=kernel_set,
-                           kernel_overrides=kov, initial_psd=psd, makeup=mk, bed=bed, cyclones=cyclones,
-                           recycles=recycles, schedule=schedule, source=source)
+    return [by_cyc[c["name"]] for c in cyclones]
 
 
 def _schedule(sched, bed, sim) -> list[Segment]:

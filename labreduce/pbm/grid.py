@@ -27,7 +27,14 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
+from labreduce import pbm
 from labreduce.core.errors import InputError
+from labreduce.core.io import write_json
+from labreduce.core.result import ReductionResult
+from labreduce.reports import Figure, Paragraph, Section, Table
 
 TABLE_NAME = "work_precision.json"
 METRICS = ("bed_d32_um", "bed_d43_um", "mass_lost", "makeup_times")
@@ -70,8 +77,6 @@ def full_plan(case: str, t_days: float = 10.0) -> SweepPlan:
 
 
 def _run(case: str, scheme: str, dt: float, n_classes: int, t_days: float) -> dict:
-    from labreduce import pbm
-
     cfg = pbm.build_case(case)
     t0, c0 = time.perf_counter(), time.process_time()
     try:
@@ -107,8 +112,6 @@ def sweep(plan: SweepPlan, progress=None) -> dict:
     Runs: the thesis scheme over ``thesis_dt`` × ``classes``, the fast scheme over ``fast_dt`` × ``classes``;
     Δt above Δt_max is refused by the thesis scheme and recorded as refused.
     """
-    from labreduce import pbm
-
     pbm.run_case(plan.case, scheme="thesis", dt=0.5, t_days=0.0005)  # numba compile/load before timing
     pbm.run_case(plan.case, scheme="fast", dt=5.0, t_days=0.0005)
     ref = _run(plan.case, plan.ref_scheme, plan.ref_dt, plan.ref_classes, plan.t_days)
@@ -275,8 +278,6 @@ def class_count_sentence(results: list[dict]) -> str:
 
 def write_table(results: list[dict], dest: str | Path) -> Path:
     """Write the summary table (and the runs) as JSON (NaN/inf as null)."""
-    from labreduce.core.io import write_json
-
     doc = {"generated_by": "benchmarks/work_precision.py", "metrics": list(METRICS),
            "error": "largest relative error of bed d32, bed d43, mass lost and make-up times against the reference",
            "summary": summarise(results), "class_count_sentence": class_count_sentence(results),
@@ -337,8 +338,7 @@ _FLOOR = 1e-7  # errors below this are drawn on the floor of the log axis
 def figure_work_precision(results: list[dict]):
     """Error against wall time (log-log), one panel per case, one line per scheme through its cheapest points
     (the Pareto front), every run a marker labelled Δt/classes; tolerance lines at 0.1, 0.5 and 2 %."""
-    import matplotlib.pyplot as plt
-    import numpy as np
+    import matplotlib.pyplot as plt  # heavy: loaded only when charts are drawn
 
     fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.2), squeeze=False)
     for ax, res in zip(axes[0], results):
@@ -378,7 +378,7 @@ def figure_work_precision(results: list[dict]):
 
 def figure_class_count(results: list[dict]):
     """Relative error of each metric against the number of classes at the smallest thesis Δt (log-log)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy: loaded only when charts are drawn
 
     fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 3.8), squeeze=False)
     labels = {"err_bed_d32_um": "bed d32", "err_bed_d43_um": "bed d43", "err_mass_lost": "mass lost",
@@ -407,8 +407,6 @@ def figure_class_count(results: list[dict]):
 
 def results_table(results: list[dict]):
     """One row per run: case, scheme, Δt, classes, wall time, errors (refused runs say so)."""
-    import pandas as pd
-
     rows = []
     for res in results:
         for r in res["runs"]:
@@ -423,8 +421,6 @@ def results_table(results: list[dict]):
 
 def cheapest_table(results: list[dict]):
     """The cheapest settings of :func:`summarise` as a table (one row per metric set, case and tolerance)."""
-    import pandas as pd
-
     s = summarise(results)
     rows = []
     for name in METRIC_SETS:
@@ -463,41 +459,46 @@ def summary_text(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def make_result(results: list[dict]):
-    """A :class:`~labreduce.core.result.ReductionResult` of the sweep for the PDF report (render_result_report)."""
-    from labreduce.core.result import ReductionResult
+class WorkPrecisionResult(ReductionResult):
+    """The work-precision sweep as a result (JSON, tables, figures, report sections) for the PDF report."""
 
-    class WorkPrecisionResult(ReductionResult):
-        def to_json(self):
-            return {"summary": summarise(results), "class_count_sentence": class_count_sentence(results),
-                    "cases": results}
+    def __init__(self, results: list[dict]):
+        super().__init__(kind="work_precision")
+        self.results = results
 
-        def tables(self):
-            return {"work_precision_runs": results_table(results)}
+    def to_json(self):
+        return {"summary": summarise(self.results), "class_count_sentence": class_count_sentence(self.results),
+                "cases": self.results}
 
-        def figures(self):
-            return {"work_precision": figure_work_precision(results), "class_count": figure_class_count(results)}
+    def tables(self):
+        return {"work_precision_runs": results_table(self.results)}
 
-        def report_sections(self):
-            from labreduce.reports import Figure, Paragraph, Section, Table
+    def figures(self):
+        return {"work_precision": figure_work_precision(self.results),
+                "class_count": figure_class_count(self.results)}
 
-            f = self.figures()
-            refs = "; ".join(
-                f"{r['case']}: {r['reference']['scheme']} scheme, dt {r['reference']['dt_s']:g} s, "
-                f"{r['reference']['n_classes']} classes, {r['t_days']:g} days (its own error, against half its "
-                f"classes, about {100 * r['reference_check']['half_the_classes']['error']:.2g} %)" for r in results)
-            return [Section("Work-precision of the PBM", [
-                Paragraph("Relative error of bed d32, bed d43, mass lost and make-up times against a reference "
-                          f"run, against wall time. References: {refs}."),
-                Table("Cheapest setting meeting each tolerance (all four metrics, or the bed statistics only)",
-                      cheapest_table(results)),
-                Figure("Largest relative error against wall time; one line per scheme through its cheapest runs, "
-                       "labels Δt [s]/classes", f["work_precision"]),
-                Paragraph(class_count_sentence(results)),
-                Figure("Class-count sensitivity (thesis future work, item 1)", f["class_count"]),
-                Table("Every run of the sweep", results_table(results))])]
+    def report_sections(self):
+        results = self.results
+        f = self.figures()
+        refs = "; ".join(
+            f"{r['case']}: {r['reference']['scheme']} scheme, dt {r['reference']['dt_s']:g} s, "
+            f"{r['reference']['n_classes']} classes, {r['t_days']:g} days (its own error, against half its "
+            f"classes, about {100 * r['reference_check']['half_the_classes']['error']:.2g} %)" for r in results)
+        return [Section("Work-precision of the PBM", [
+            Paragraph("Relative error of bed d32, bed d43, mass lost and make-up times against a reference "
+                      f"run, against wall time. References: {refs}."),
+            Table("Cheapest setting meeting each tolerance (all four metrics, or the bed statistics only)",
+                  cheapest_table(results)),
+            Figure("Largest relative error against wall time; one line per scheme through its cheapest runs, "
+                   "labels Δt [s]/classes", f["work_precision"]),
+            Paragraph(class_count_sentence(results)),
+            Figure("Class-count sensitivity (thesis future work, item 1)", f["class_count"]),
+            Table("Every run of the sweep", results_table(results))])]
 
-        def report(self):
-            return summary_text(results)
+    def report(self):
+        return summary_text(self.results)
 
-    return WorkPrecisionResult(kind="work_precision")
+
+def make_result(results: list[dict]) -> WorkPrecisionResult:
+    """A :class:`WorkPrecisionResult` of the sweep for the PDF report (render_result_report)."""
+    return WorkPrecisionResult(results)

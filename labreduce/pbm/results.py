@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from labreduce.core.io import save_figure, write_csv, write_json
 from labreduce.pbm import ledger
+from labreduce.reports import Equation, Figure, Paragraph, Section, Table, render_result_report
 
 
 def _d32(m, d):
@@ -197,8 +199,6 @@ class PBMResult:
                 "makeup_tolerance": self.model.cfg.makeup["tolerance"]}
 
     def report_sections(self) -> list:
-        from labreduce.reports import Equation, Figure, Paragraph, Section, Table
-
         j = self.to_json()
         methods = Section("Methods", [
             Paragraph("0-D mass-based population balance on fixed size classes with a tracked mother size per class "
@@ -236,7 +236,7 @@ class PBMResult:
 
     # ------------------------------------------------------------------ figures and files
     def figures(self) -> dict:
-        import matplotlib
+        import matplotlib  # heavy: loaded only when figures are drawn
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
@@ -288,22 +288,18 @@ class PBMResult:
     def write(self, out: str | Path, figures: bool = True, report: bool = False) -> list[Path]:
         """Write ``time_series.csv``, ``bed_psd.csv``, ``summary.json``, figures and (``report``) ``pbm_report.pdf``
         into ``out``."""
-        from labreduce.core.io import save_figure, write_csv, write_json
-
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         paths = [write_csv(out / "time_series.csv", self.time_series()),
                  write_csv(out / "bed_psd.csv", self.bed_psds()),
                  write_json(out / "summary.json", {**self.to_json(), "details": self.details()})]
         if figures:
-            import matplotlib.pyplot as plt
+            import matplotlib.pyplot as plt  # heavy: loaded only when figures are drawn
 
             for name, fig in self.figures().items():
                 paths.append(save_figure(fig, out / f"{name}.png"))
                 plt.close(fig)
         if report:
-            from labreduce.reports import render_result_report
-
             paths.append(render_result_report(self, out / "pbm_report.pdf", name="pbm",
                                               title="Population balance model"))
         return paths
