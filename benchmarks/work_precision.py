@@ -21,6 +21,10 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+
 from labreduce.pbm import grid as pbm_grid  # noqa: E402
 
 
@@ -49,16 +53,7 @@ def run(cases, quick: bool, days=None, progress=None):
 
 
 def write(results, out: Path, suffix: str, table: bool):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from labreduce.core.io import save_figure
-
-    out.mkdir(parents=True, exist_ok=True)
-    pbm_grid.write_table(results, out / f"work_precision{suffix}.json")
-    pbm_grid.results_table(results).to_csv(out / f"work_precision{suffix}.csv", index=False)
-    save_figure(pbm_grid.figure_work_precision(results), out / f"work_precision{suffix}.png")
-    save_figure(pbm_grid.figure_class_count(results), out / f"class_count{suffix}.png")
+    pbm_grid.write_outputs(results, out, suffix)
     if table:
         pbm_grid.write_table(results, pbm_grid.default_table_path())
 

@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 from labreduce.cli.main import CommandError, emit, progress
-from labreduce.core.io import dumps_json, save_figure
+from labreduce.core.io import dumps_json
 from labreduce.pbm import grid as pbm_grid
 from labreduce.reports import render_result_report
 
@@ -108,13 +108,7 @@ def cmd_pbm(args) -> int:
             plan.t_days = float(args.days)
         results.append(pbm_grid.sweep(plan, progress=progress))
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    pbm_grid.write_table(results, out / "work_precision.json")
-    pbm_grid.results_table(results).to_csv(out / "work_precision.csv", index=False)
-    save_figure(pbm_grid.figure_work_precision(results), out / "work_precision.png")
-    save_figure(pbm_grid.figure_class_count(results), out / "class_count.png")
-    written = [str(out / n) for n in ("work_precision.json", "work_precision.csv", "work_precision.png",
-                                      "class_count.png")]
+    written = [str(p) for p in pbm_grid.write_outputs(results, out)]
     if args.report:
         written.append(str(render_result_report(pbm_grid.make_result(results), out / "work_precision_report.pdf",
                                                 title="PBM work-precision")))

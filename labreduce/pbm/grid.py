@@ -32,7 +32,7 @@ import pandas as pd
 
 from labreduce import pbm
 from labreduce.core.errors import InputError
-from labreduce.core.io import write_json
+from labreduce.core.io import save_figure, write_json
 from labreduce.core.result import ReductionResult
 from labreduce.reports import Figure, Paragraph, Section, Table
 
@@ -284,6 +284,18 @@ def write_table(results: list[dict], dest: str | Path) -> Path:
            "cases": results}
     write_json(dest, doc)
     return Path(dest)
+
+
+def write_outputs(results: list[dict], out: str | Path, suffix: str = "") -> list[Path]:
+    """Write a sweep's JSON table, CSV of runs and the two charts into ``out`` (names end in ``suffix``)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [write_table(results, out / f"work_precision{suffix}.json")]
+    results_table(results).to_csv(out / f"work_precision{suffix}.csv", index=False)  # full precision
+    paths.append(out / f"work_precision{suffix}.csv")
+    paths.append(save_figure(figure_work_precision(results), out / f"work_precision{suffix}.png"))
+    paths.append(save_figure(figure_class_count(results), out / f"class_count{suffix}.png"))
+    return paths
 
 
 def load_table(path: str | Path | None = None) -> dict:
