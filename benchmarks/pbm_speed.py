@@ -6,7 +6,7 @@ Prints steps/s, wall time and the ratio to the thesis's Matlab code (150 steps/s
   3. the fast scheme (bar: <= 2 s; bed d32, d43 and mass lost within 0.5 % of (2), same number of make-ups).
 
     python benchmarks/pbm_speed.py [--days 10] [--fast-dt 60] [--skip-reference] [--json]
-    python benchmarks/pbm_speed.py --against REV [--days 0.5] [--repeats 3] [--json]
+    python benchmarks/pbm_speed.py --against REV [--days 0.5] [--fast-days D] [--repeats 3] [--json]
 
 Numba compilation is done (and cached) by a short warm-up run before timing. Wall and CPU (process) time are
 both printed: on a shared machine the CPU time is the one-core figure.
@@ -83,12 +83,13 @@ def _timed_in(tree: Path, scheme: str, dt: float, days: float) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
-def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool) -> int:
+def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool, fast_days: float | None = None) -> int:
     """Time this tree against revision ``rev`` side by side (alternating subprocesses); print both and the ratio."""
     rows = []
     with tempfile.TemporaryDirectory(prefix="pbm_speed_") as tmp:
         old = extract(rev, Path(tmp))
-        for label, scheme, dt in (("thesis dt=0.5 s", "thesis", 0.5), (f"fast dt={fast_dt:g} s", "fast", fast_dt)):
+        for label, scheme, dt, days in (("thesis dt=0.5 s", "thesis", 0.5, days),
+                                        (f"fast dt={fast_dt:g} s", "fast", fast_dt, fast_days or days)):
             runs = {"old": [], "new": []}
             for _ in range(repeats):
                 runs["old"].append(_timed_in(old, scheme, dt, days))
@@ -104,9 +105,9 @@ def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool) 
     if as_json:
         print(json.dumps({"against": rev, "rows": rows}, indent=2))
         return 0
-    print(f"cfb-3, {days:g} days, 490 classes: this tree against {rev} (best CPU time of {repeats}, alternating)")
+    print(f"cfb-3, 490 classes: this tree against {rev} (best CPU time of {repeats}, alternating)")
     for r in rows:
-        print(f"  {r['run']:<18} {r['steps']:>8} steps  old {r['old_cpu_s']:7.2f} s CPU ({r['old_wall_s']:.2f} s wall)"
+        print(f"  {r['run']:<18} {r['days']:>5g} days {r['steps']:>8} steps  old {r['old_cpu_s']:7.2f} s CPU ({r['old_wall_s']:.2f} s wall)"
               f"  new {r['new_cpu_s']:7.2f} s CPU ({r['new_wall_s']:.2f} s wall)  ratio new/old "
               f"{r['ratio_cpu_new_over_old']:.3f}  results identical: {r['identical_results']}")
     return 0
@@ -119,6 +120,7 @@ def main(argv=None):
     ap.add_argument("--skip-reference", action="store_true", help="skip the dt = 0.1 s thesis run")
     ap.add_argument("--against", metavar="REV", help="time this tree against git revision REV side by side")
     ap.add_argument("--repeats", type=int, default=3, help="with --against: runs of each tree (alternating)")
+    ap.add_argument("--fast-days", type=float, default=None, help="with --against: days of the fast run (default --days)")
     ap.add_argument("--worker", nargs=3, metavar=("SCHEME", "DT", "DAYS"), help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
@@ -126,7 +128,7 @@ def main(argv=None):
         print(json.dumps(worker(a.worker[0], float(a.worker[1]), float(a.worker[2]))))
         return 0
     if a.against:
-        return against(a.against, a.days or 0.5, a.fast_dt, a.repeats, a.json)
+        return against(a.against, a.days or 0.5, a.fast_dt, a.repeats, a.json, a.fast_days)
     a.days = a.days or 10.0
     pbm.run_case("cfb-3", scheme="thesis", dt=0.5, t_days=0.001)  # compile / load the numba cache
     pbm.run_case("cfb-3", scheme="fast", dt=a.fast_dt, t_days=0.01)
