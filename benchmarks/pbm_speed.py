@@ -107,7 +107,8 @@ def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool, 
         return 0
     print(f"cfb-3, 490 classes: this tree against {rev} (best CPU time of {repeats}, alternating)")
     for r in rows:
-        print(f"  {r['run']:<18} {r['days']:>5g} days {r['steps']:>8} steps  old {r['old_cpu_s']:7.2f} s CPU ({r['old_wall_s']:.2f} s wall)"
+        print(f"  {r['run']:<18} {r['days']:>5g} days {r['steps']:>8} steps  old {r['old_cpu_s']:7.2f} s CPU "
+              f"({r['old_wall_s']:.2f} s wall)"
               f"  new {r['new_cpu_s']:7.2f} s CPU ({r['new_wall_s']:.2f} s wall)  ratio new/old "
               f"{r['ratio_cpu_new_over_old']:.3f}  results identical: {r['identical_results']}")
     return 0
@@ -120,7 +121,8 @@ def main(argv=None):
     ap.add_argument("--skip-reference", action="store_true", help="skip the dt = 0.1 s thesis run")
     ap.add_argument("--against", metavar="REV", help="time this tree against git revision REV side by side")
     ap.add_argument("--repeats", type=int, default=3, help="with --against: runs of each tree (alternating)")
-    ap.add_argument("--fast-days", type=float, default=None, help="with --against: days of the fast run (default --days)")
+    ap.add_argument("--fast-days", type=float, default=None,
+                    help="with --against: days of the fast run (default --days)")
     ap.add_argument("--worker", nargs=3, metavar=("SCHEME", "DT", "DAYS"), help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)

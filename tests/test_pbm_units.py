@@ -15,7 +15,8 @@ from labreduce.pbm.units import bed, cyclone, deadtime, freeboard, makeup
 from labreduce.physics import entrainment, fluidisation, separation
 
 GOLDEN = ROOT / "tests" / "golden" / "pbm_reference_648b334.npz"
-_spec = importlib.util.spec_from_file_location("make_pbm_reference", ROOT / "tests" / "golden" / "make_pbm_reference.py")
+_spec = importlib.util.spec_from_file_location("make_pbm_reference",
+                                               ROOT / "tests" / "golden" / "make_pbm_reference.py")
 reference = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(reference)
 

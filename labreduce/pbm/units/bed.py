@@ -2,8 +2,8 @@
 (thesis §6.2.4 to §6.2.6, Eqs 6-30 to 6-35, 6-43 to 6-62).
 
 Erosion lowers a class's mass at constant number (d³ scales with mass, Eq 6-16): the thesis scheme is explicit
-Euler, m' = m (1 − RΔt), sub-stepped as (1 − RΔt/k)^k where RΔt exceeds the sub-step limit; the fast scheme is the
-exact m' = m e^(−RΔt). Debris goes to the small classes with the two-beta PSD, β = 1 − c X_jet (Eq 6-62).
+Euler, m' = m (1 − RΔt), sub-stepped as (1 − RΔt/k)^k where RΔt exceeds the sub-step limit; the fast scheme is
+the exact m' = m e^(−RΔt). Debris goes to the small classes with the two-beta PSD, β = 1 − c X_jet (Eq 6-62).
 """
 from __future__ import annotations
 
