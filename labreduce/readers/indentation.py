@@ -26,6 +26,8 @@ import numpy as np
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.units import ureg
+from labreduce.readers import text as T
+from labreduce.readers.workbook import xlsx_sheets
 
 #: Low-load head of the Micro Materials NanoTest (the thesis's instrument): 500 mN maximum load.
 DEFAULT_INSTRUMENT_MAX_LOAD_N = 0.5
@@ -74,17 +76,8 @@ class IndentCurve:
 # ------------------------------------------------------------------------------------------------ text level
 
 def _decode(raw: bytes, path: Path) -> str:
-    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
-        return raw.decode("utf-16")
-    if raw.startswith(b"\xef\xbb\xbf"):
-        return raw[3:].decode("utf-8")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        if b"\x00" in raw[:4096]:
-            raise InputError("binary file, not a text export", file=path,
-                             expected="a CSV/TXT load-displacement export") from None
-        return raw.decode("cp1252", errors="replace")
+    return T.decode_export(raw, path, binary="binary file, not a text export",
+                           expected="a CSV/TXT load-displacement export", cp1252_errors="replace")
 
 
 def _split_lines(text: str) -> list[tuple[int, list[str]]]:
@@ -319,9 +312,7 @@ def curve_from_rows(rows: list[tuple[int, list[Any]]], *, file: Path, sheet: str
 
 
 def _xlsx_rows(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
-    from labreduce.readers.workbook import _xlsx_sheets  # shared zip-bomb guard and cached-values reader
-
-    return _xlsx_sheets(path)
+    return xlsx_sheets(path)  # the workbook reader's zip-bomb guard and cached-values reader
 
 
 def read_indentation_file(path: str | Path, **limits) -> list[IndentCurve]:

@@ -26,7 +26,9 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
+from labreduce.core.io import atomic_path
 from labreduce.core.units import HEADER_UNITS, Q_
+from labreduce.readers import text as T
 
 MAX_XLSX_UNCOMPRESSED = 200 * 1024 * 1024  # refuse zip bombs before openpyxl inflates them
 MAX_ROWS = 2_000_000
@@ -147,9 +149,9 @@ def _check_zip(path: Path) -> None:
                          file=path, expected=f"at most {MAX_XLSX_UNCOMPRESSED / 1e6:.0f} MB uncompressed")
 
 
-def _xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
+def xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
     """Rows of every sheet as (row_number, values), using cached values only."""
-    import openpyxl
+    import openpyxl  # heavy optional dependency, loaded only when a workbook is read
 
     _check_zip(path)
     try:
@@ -202,18 +204,8 @@ def _mark_uncached_formulas(path: Path, sheets: dict) -> None:
 
 
 def _decode(raw: bytes, path: Path) -> str:
-    if raw.startswith(b"\xff\xfe") or raw.startswith(b"\xfe\xff"):
-        return raw.decode("utf-16")
-    if raw.startswith(b"\xef\xbb\xbf"):
-        return raw[3:].decode("utf-8")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        pass
-    if b"\x00" in raw[:4096]:
-        raise InputError("binary or UTF-16 text without a byte-order mark", file=path,
-                         expected="a text CSV in UTF-8, UTF-16 (with BOM) or cp1252")
-    return raw.decode("cp1252", errors="strict")
+    return T.decode_export(raw, path, binary="binary or UTF-16 text without a byte-order mark",
+                           expected="a text CSV in UTF-8, UTF-16 (with BOM) or cp1252")
 
 
 def _csv_rows(path: Path) -> list[tuple[int, list[Any]]]:
@@ -524,7 +516,7 @@ def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
                              expected="files " + ", ".join(f"{s.name}.csv" for s in schema.sheets))
         files = sorted(f for f, _ in raw.values())
     elif path.suffix.lower() in (".xlsx", ".xlsm"):
-        sheets = _xlsx_sheets(path)
+        sheets = xlsx_sheets(path)
         lower = {k.strip().lower(): k for k in sheets}
         for s in schema.sheets:
             k = lower.get(s.name.lower())
@@ -557,11 +549,9 @@ def row_error(df: pd.DataFrame, i: int, column: str | None, message: str, **kw) 
 
 def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
     """Write the blank data-entry workbook for ``schema``: an instructions sheet, then one sheet per table."""
-    import openpyxl
+    import openpyxl  # heavy optional dependency, loaded only when a template is written
     from openpyxl.styles import Font, PatternFill
     from openpyxl.comments import Comment
-
-    from labreduce.core.io import atomic_path
 
     wb = openpyxl.Workbook()
     ws = wb.active
@@ -625,8 +615,6 @@ def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
 def write_workbook(dest: str | Path, sheets: dict[str, pd.DataFrame]) -> Path:
     """Write DataFrames as sheets of an ``.xlsx`` (used by the example-data generators); reruns give identical
     bytes."""
-    from labreduce.core.io import atomic_path
-
     with atomic_path(dest, suffix=".xlsx") as tmp:
         with pd.ExcelWriter(tmp, engine="openpyxl") as xw:
             for name, df in sheets.items():

@@ -2,6 +2,7 @@
 
 Every reader is ``read_<format>(path) -> PSDData`` (:class:`labreduce.psd.distribution.PSDData`: a tidy table
 ``size_lo_um, size_hi_um, fraction, basis, record`` and a ``meta`` dict with per-record metadata and the
-statistics the file itself reports). :func:`read_psd` sniffs a file's content and picks the reader.
+statistics the file itself reports), registered with its sniff test in its own module. :func:`read_psd` sniffs a
+file's content and picks the reader.
 """
-from labreduce.readers.psd.registry import READERS, read_psd, sniff  # noqa: F401
+from labreduce.readers.psd.registry import READERS, native_interpolation, read_psd, sniff  # noqa: F401

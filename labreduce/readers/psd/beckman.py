@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.readers.psd import _text as T
+from labreduce.readers import text as T
+from labreduce.readers.psd.malvern import read_xlsx_rows
+from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
 
 
@@ -56,6 +58,9 @@ def _kv(lines: list[str]) -> dict[str, str]:
     return out
 
 
+@register("ls_run", family="psd", priority=30, percentiles="linear",
+          signature="'[common]' + 'Program=Beckman Coulter LS' (LS .$ls run file)",
+          sniff=lambda s: s.first == "[common]" and "Program=Beckman Coulter LS" in s.joined)
 def read_ls_run(path) -> PSDData:
     """Beckman Coulter LS run file (``.$ls``, ``.$av``).
 
@@ -133,6 +138,9 @@ _REPORT_STATS = {"mean": "mean_um", "median": "median_um", "mode": "mode_um", "s
                  "specific surf. area": "ssa_cm2_ml", "d(0,0)": "d00_um"}
 
 
+@register("ls_report", family="psd", priority=40, percentiles="linear",
+          signature="first line 'LS<TAB>...' (LS text report)",
+          sniff=lambda s: bool(s.lines) and s.lines[0].startswith("LS\t"))
 def read_ls_report(path) -> PSDData:
     """Beckman Coulter LS tab-separated report (``LS<TAB>date`` first line, ``Mean:``/``Median:``...).
 
@@ -325,10 +333,19 @@ def parse_channel_table(rows, *, file, sheet=None, fmt="ls_xlsx", instrument="Be
                                            "instrument": instrument, "records": [rec]}, flags)
 
 
+def _first_sheet_rows(sample) -> list[list]:
+    return sample.memo("xlsx_rows", lambda: read_xlsx_rows(sample.path)[1])
+
+
+def _is_ls_workbook(sample) -> bool:
+    rows = _first_sheet_rows(sample)
+    return bool(rows and rows[0]) and str(rows[0][0]).strip() == "LS"
+
+
+@register("ls_xlsx", family="psd", priority=10, percentiles="linear", binary=True,
+          signature="xlsx with 'LS' in A1 (Beckman LS .$av)", sniff=_is_ls_workbook)
 def read_ls_xlsx(path) -> PSDData:
     """LS 13 320 ``.$av``/``.$ls`` export saved as XLSX."""
-    from labreduce.readers.psd.malvern import read_xlsx_rows
-
     sheet, rows = read_xlsx_rows(path)
     if not rows or str(rows[0][0]).strip() != "LS":
         raise InputError("not a Beckman Coulter LS workbook", file=path, sheet=sheet,
@@ -338,6 +355,9 @@ def read_ls_xlsx(path) -> PSDData:
 
 # ------------------------------------------------------------------------------------------ Multisizer 3
 
+@register("multisizer", family="psd", priority=50, percentiles="linear",
+          signature="first cell 'Multisizer ...' (Multisizer 3 #M3.CSV)",
+          sniff=lambda s: s.first.lstrip('"').startswith("Multisizer"))
 def read_multisizer(path) -> PSDData:
     """Beckman Coulter Multisizer 3 ``#M3.CSV``: number (q0, counts) and volume (q3, %) per bin.
 

@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.readers.psd import _text as T
-from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
+from labreduce.readers import text as T
+from labreduce.readers.registry import register
+from labreduce.psd.distribution import PSDData, concat_tables, edges_from_classes, tidy_table
 
 _KEYS = [
     (r"^x\(q3=([\d.]+) ?%\) ?\[µm\]", "x{}_um"),
@@ -36,6 +37,9 @@ def _fmt_pct(s: str) -> str:
     return f"{v:g}"
 
 
+@register("camsizer_xle", family="psd", priority=80, percentiles="linear",
+          signature="'p3 [%]' + 'Q3 [%]' size table (CAMSIZER X2 .xle)",
+          sniff=lambda s: "p3 [%]" in s.joined and "Q3 [%]" in s.joined)
 def read_camsizer_xle(path) -> PSDData:
     """Read a CAMSIZER X2 ``.xle``: q3 (volume) and q0 (number) class fractions plus reported statistics."""
     text, enc = T.read_text(path)
@@ -91,8 +95,6 @@ def read_camsizer_xle(path) -> PSDData:
     if not lo:
         raise InputError("empty distribution", file=path, row=head + 2, expected="size classes under the header")
     lo, hi = np.asarray(lo) * unit, np.asarray(hi) * unit
-    from labreduce.psd.distribution import edges_from_classes
-
     edges = edges_from_classes(lo, hi, file=path)
     flags: list[Flag] = []
     T.check_nonnegative(p3, edges, file=path, where="p3", row0=head + 2)

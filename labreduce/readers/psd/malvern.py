@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.readers.psd import _text as T
+from labreduce.readers import text as T
+from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
 
 RESULT_HEADER = "result between user sizes"
@@ -235,6 +236,9 @@ def _tidy_many(records: list[tuple]) -> pd.DataFrame:
     return pd.DataFrame({"size_lo_um": lo, "size_hi_um": hi, "fraction": frac, "basis": basis, "record": rec})
 
 
+@register("mastersizer_csv", family="psd", priority=60, percentiles="pchip",
+          signature="xlsx/csv with a 'Result Between User Sizes' header (Malvern Mastersizer)",
+          sniff=lambda s: any(RESULT_HEADER in ln.lower() for ln in s.lines[:3]))
 def read_mastersizer_csv(path) -> PSDData:
     """Read a Mastersizer 2000/3000 wide CSV export (any quoting, comma/semicolon/tab, decimal comma)."""
     text, enc = T.read_text(path)
@@ -248,7 +252,8 @@ def read_mastersizer_csv(path) -> PSDData:
 
 
 def read_xlsx_rows(path, sheet=None) -> tuple[str, list[list]]:
-    import openpyxl
+    """(sheet name, rows) of ``sheet`` or of the first sheet with content, cached values only."""
+    import openpyxl  # heavy optional dependency, loaded only when a workbook is read
 
     try:
         wb = openpyxl.load_workbook(path, read_only=True, data_only=True)
@@ -276,6 +281,14 @@ def read_xlsx_rows(path, sheet=None) -> tuple[str, list[list]]:
         wb.close()
 
 
+def _has_result_header(sample) -> bool:
+    rows = sample.memo("xlsx_rows", lambda: read_xlsx_rows(sample.path)[1])
+    return any(T.norm_header(c).startswith(RESULT_HEADER) for r in rows[:5] for c in r if c is not None)
+
+
+@register("mastersizer_xlsx", family="psd", priority=20, percentiles="pchip", binary=True,
+          signature="xlsx with a 'Result Between User Sizes' header (Malvern Mastersizer)",
+          sniff=_has_result_header)
 def read_mastersizer_xlsx(path) -> PSDData:
     """Read the Mastersizer wide export saved as XLSX (first non-empty sheet)."""
     sheet, rows = read_xlsx_rows(path)
@@ -291,6 +304,10 @@ _RT_COLS = {
 }
 
 
+@register("mastersizer_result_table", family="psd", priority=70, percentiles="pchip",
+          signature="'Record Number' + 'Dx (50)' header (Mastersizer 3000 result table)",
+          sniff=lambda s: "record number" in s.joined.lower()
+          and re.search(r"dx ?\(\s*50\s*\)", s.joined.lower()) is not None)
 def read_mastersizer_result_table(path) -> PSDData:
     """Mastersizer 3000 result-table export: one row per record, statistics only (no distribution).
 
@@ -355,6 +372,9 @@ def read_mastersizer_result_table(path) -> PSDData:
 
 # ---------------------------------------------------------------------------------- two-column export
 
+@register("mastersizer_size_classes", family="psd", priority=90, percentiles="pchip",
+          signature="'Size Classes' + 'Volume Density' header (Mastersizer two-column export)",
+          sniff=lambda s: "size classes" in s.joined.lower() and "density" in s.joined.lower())
 def read_mastersizer_size_classes(path) -> PSDData:
     """Two-column ``Size Classes (µm)`` / ``Volume Density (%)`` export (Mastersizer 3000 "copy data").
 

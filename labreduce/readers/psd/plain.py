@@ -14,7 +14,8 @@ import re
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.readers.psd import _text as T
+from labreduce.readers import text as T
+from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, basis_order, concat_tables, edges_from_classes, tidy_table
 
 
@@ -27,6 +28,9 @@ def _rows(path):
     return rows, enc, delim, dec
 
 
+@register("tidy_csv", family="psd", priority=110, percentiles="linear",
+          signature="'size_lo_um, size_hi_um, fraction' header (tidy CSV)",
+          sniff=lambda s: "size_lo_um" in s.header and "size_hi_um" in s.header)
 def read_tidy_csv(path) -> PSDData:
     rows, enc, delim, dec = _rows(path)
     hdr = [T.norm_header(c) for c in rows[0]] if rows else []
@@ -74,6 +78,14 @@ def read_tidy_csv(path) -> PSDData:
 _CUM = re.compile(r"passing|undersize|finer|cum|% ?<")
 
 
+def _two_text_cells(sample) -> bool:
+    line = next((ln for ln in sample.lines if ln.strip()), "")
+    cells = [c for c in T.split_rows([line], T.sniff_delimiter(sample.lines))[0] if c.strip()]
+    return len(cells) == 2 and not any(T.is_number(c, ",") or T.is_number(c) for c in cells)
+
+
+@register("two_column_csv", family="psd", priority=130, percentiles="linear",
+          signature="a two-column size/value header (plain CSV)", sniff=_two_text_cells)
 def read_two_column_csv(path) -> PSDData:
     rows, enc, delim, dec = _rows(path)
     hi = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
@@ -133,6 +145,9 @@ def read_two_column_csv(path) -> PSDData:
                                                  "reported": {}}]}, flags)
 
 
+@register("gs_package_results", family="psd", priority=100, percentiles="linear",
+          signature="'d50, dm_Folk_um, sigma_Folk' header (GS-Package results)",
+          sniff=lambda s: "dm_folk_um" in s.header and "sigma_folk" in s.header)
 def read_gs_package_results(path) -> PSDData:
     """GS-Package (SKLEC-LAOLee/GS-Package) 'AllData' statistics CSV: one row per sample, statistics only
     (``d05..d95`` in µm, ``Dm_um``, Folk & Ward ``dm_Folk_um, sigma_Folk, sk_Folk, kg_Folk``, McManus moments).

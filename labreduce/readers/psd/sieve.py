@@ -19,7 +19,8 @@ import re
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.readers.psd import _text as T
+from labreduce.readers import text as T
+from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
 
 # ASTM E11 nominal openings in mm
@@ -100,6 +101,9 @@ def retained_edges(openings_um: np.ndarray) -> np.ndarray:
     return edges
 
 
+@register("sieve", family="psd", priority=120, percentiles="linear",
+          signature="a sieve/mesh/phi/designation column with retained or passing values (sieve analysis)",
+          sniff=lambda s: re.search(r"sieve|mesh|phi|designation|aperture|retained", s.header) is not None)
 def read_sieve_csv(path) -> PSDData:
     """Read a sieve analysis CSV (retained per sieve, wide multi-sample, or % passing)."""
     text, enc = T.read_text(path)

@@ -1,5 +1,6 @@
 """Shared text handling for instrument exports: encoding detection, line splitting, delimiter and decimal-comma
-sniffing, number parsing. Every failure is an :class:`InputError` naming the file and what was expected."""
+sniffing, number parsing, unit suffixes inside cells. Every failure is an :class:`InputError` naming the file
+and what was expected."""
 from __future__ import annotations
 
 import csv
@@ -7,7 +8,7 @@ import io
 import re
 from pathlib import Path
 
-from labreduce.core.errors import InputError
+from labreduce.core.errors import Flag, InputError
 
 ZIP_MAGIC = b"PK\x03\x04"
 
@@ -49,6 +50,42 @@ def decode(raw: bytes, file=None) -> tuple[str, str]:
         return raw.decode("utf-8"), "utf-8"
     except UnicodeDecodeError:
         return raw.decode("cp1252", errors="strict" if _cp1252_ok(raw) else "replace"), "cp1252"
+
+
+def drop_stray_nul(raw: bytes) -> bytes:
+    """``raw`` without NUL bytes at its end when the rest holds none (some exporters, e.g. Horiba's, end the
+    file with a stray NUL); UTF-16 text (NUL in every other byte) is left alone."""
+    body = raw.rstrip(b"\x00")
+    return body if len(body) < len(raw) and b"\x00" not in body else raw
+
+
+def decode_export(raw: bytes, path, *, binary: str, expected: str, cp1252_errors: str = "strict") -> str:
+    """Decode a data-entry CSV or an instrument text export: BOM-marked UTF-16/UTF-8, then UTF-8, then cp1252.
+
+    NUL bytes in the first 4 kB of a file that is not UTF-8 mean binary content (or BOM-less UTF-16): an
+    :class:`InputError` with message ``binary`` and ``expected``. ``cp1252_errors`` is the codec's error mode.
+    """
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return raw.decode("utf-16")
+    if raw.startswith(b"\xef\xbb\xbf"):
+        return raw[3:].decode("utf-8")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    if b"\x00" in raw[:4096]:
+        raise InputError(binary, file=path, expected=expected)
+    return raw.decode("cp1252", errors=cp1252_errors)
+
+
+_VALUE_UNIT = re.compile(r"^\s*(?P<value>[^()\s]+)\s*\((?P<unit>[^()]*)\)\s*$")
+
+
+def value_and_unit(cell) -> tuple[str, str | None]:
+    """Split a cell like ``207.05548(µm)`` or `` 85.9(%)`` into (``207.05548``, ``µm``); (cell, None) if no unit."""
+    s = str(cell if cell is not None else "").strip().strip('"').strip()
+    m = _VALUE_UNIT.match(s)
+    return (m.group("value"), m.group("unit").strip()) if m else (s, None)
 
 
 def _cp1252_ok(raw: bytes) -> bool:
@@ -172,8 +209,6 @@ PERCENT_SUM_FLAG = 0.5    # % points: outside 100 ± this it is accepted, renorm
 def check_percent_sum(values, *, file, where: str, flags: list, row=None, column=None) -> float:
     """Check that class percentages sum to about 100; returns the sum. Far off -> InputError; a little off ->
     a Flag (the fractions are renormalised by the caller)."""
-    from labreduce.core.errors import Flag
-
     s = float(sum(values))
     if abs(s - 100.0) > PERCENT_SUM_ERROR:
         raise InputError(f"{where}: class percentages sum to {s:.4g} %", file=file, row=row, column=column,

@@ -1,0 +1,170 @@
+"""One registry of instrument readers, filled by the reader modules themselves.
+
+Every reader module declares its readers with :func:`register`::
+
+    @register("horiba_la950", family="psd", priority=95, percentiles="log",
+              signature="'Diameter(µm)' + 'q(%)' + 'UnderSize(%)' columns (Horiba LA-950/960 export)",
+              sniff=lambda s: "undersize(%)" in s.header)
+    def read_horiba(path) -> PSDData: ...
+
+A :class:`Reader` record holds the format name, its family (``psd``, ``indentation``, ``dem``), the sniff test (a
+predicate on a :class:`Sample` of the file's content, never its extension), its priority (lower is asked first,
+so a specific signature can pre-empt a generic one), the instrument software's native percentile convention
+(``linear``, ``log`` or ``pchip`` interpolation of the cumulative between class edges) and the read function.
+:func:`sniff` asks the members of a family in priority order; a file matching none is an :class:`InputError`
+listing every signature looked for, so the list in the message is never out of step with the code.
+
+``labreduce.readers`` imports every reader module on import, so the registry is complete once any reader is
+importable; adding a reader is writing its module (and its test), nothing else.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Callable
+
+from labreduce.core.errors import InputError
+from labreduce.readers import text as T
+
+#: Percentile conventions a reader may declare (the ``interpolation`` of :func:`labreduce.psd.stats.percentile`).
+PERCENTILE_CONVENTIONS = ("linear", "log", "pchip")
+
+#: How many leading lines of a text file the sniff tests see.
+SNIFF_LINES = 80
+
+
+@dataclass
+class Sample:
+    """What a sniff test sees of a file: its bytes, and (decoded on first use) its leading text lines.
+
+    ``memo(key, make)`` caches a costly view (the rows of a workbook) so that several readers of one family
+    sniffing the same zip open it once.
+    """
+
+    path: Path
+    raw: bytes
+    _memo: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def is_zip(self) -> bool:
+        return self.raw.startswith(T.ZIP_MAGIC)
+
+    @cached_property
+    def lines(self) -> list[str]:
+        """The first :data:`SNIFF_LINES` lines (decoding errors are the file's error, raised here)."""
+        text, _ = T.decode(T.drop_stray_nul(self.raw), file=self.path)
+        return T.split_lines(text)[:SNIFF_LINES]
+
+    @cached_property
+    def first(self) -> str:
+        """The first line, stripped."""
+        return self.lines[0].strip() if self.lines else ""
+
+    @cached_property
+    def joined(self) -> str:
+        return "\n".join(self.lines)
+
+    @cached_property
+    def header(self) -> str:
+        """The first non-empty line, lower case with whitespace collapsed."""
+        return T.norm_header(next((ln for ln in self.lines if ln.strip()), ""))
+
+    def memo(self, key: str, make: Callable[[], Any]) -> Any:
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
+
+
+@dataclass(frozen=True)
+class Reader:
+    """A registered reader.
+
+    Parameters
+    ----------
+    name : str
+        Format name (``meta["format"]`` of what it reads), unique across families.
+    family : str
+        ``psd``, ``indentation``, ``dem`` ...: :func:`sniff` asks one family's members.
+    read : callable
+        ``read(path, **options)``; PSD readers return :class:`~labreduce.psd.distribution.PSDData`.
+    sniff : callable or None
+        ``sniff(sample) -> bool`` on a :class:`Sample`; None for readers chosen by name only.
+    priority : int
+        Lower is asked first (a specific signature before a generic one).
+    signature : str
+        What the sniff test looks for, in words (listed when a file matches nothing).
+    percentiles : str
+        The instrument software's native percentile interpolation (one of :data:`PERCENTILE_CONVENTIONS`).
+    binary : bool
+        The sniff test reads a zip workbook (only asked about zip files; text readers are not).
+    """
+
+    name: str
+    family: str
+    read: Callable[..., Any]
+    sniff: Callable[[Sample], bool] | None
+    priority: int
+    signature: str
+    percentiles: str = "linear"
+    binary: bool = False
+
+
+_READERS: dict[str, Reader] = {}
+
+
+def register(name: str, *, family: str, priority: int, signature: str, sniff: Callable[[Sample], bool] | None,
+             percentiles: str = "linear", binary: bool = False):
+    """Decorator: register the decorated read function as reader ``name`` (see :class:`Reader`)."""
+    if percentiles not in PERCENTILE_CONVENTIONS:
+        raise ValueError(f"reader {name}: percentiles must be one of {PERCENTILE_CONVENTIONS}")
+
+    def deco(read):
+        old = _READERS.get(name)
+        if old is not None and old.read.__qualname__ != read.__qualname__:
+            raise ValueError(f"reader name {name!r} registered twice ({old.read.__module__}, {read.__module__})")
+        _READERS[name] = Reader(name, family, read, sniff, priority, signature, percentiles, binary)
+        return read
+
+    return deco
+
+
+def members(family: str | None = None) -> list[Reader]:
+    """The registered readers (of ``family``), in the order :func:`sniff` asks them."""
+    return sorted((r for r in _READERS.values() if family is None or r.family == family),
+                  key=lambda r: (r.priority, r.name))
+
+
+def get(name: str, family: str | None = None, file=None) -> Reader:
+    """The reader called ``name``; an :class:`InputError` naming the known ones otherwise."""
+    r = _READERS.get(name)
+    if r is None or (family is not None and r.family != family):
+        raise InputError(f"unknown {family or 'reader'} format", file=file,
+                         expected=", ".join(m.name for m in members(family)), got=name)
+    return r
+
+
+def signatures(family: str) -> list[str]:
+    return [r.signature for r in members(family) if r.sniff is not None]
+
+
+def native_percentiles(name: str | None) -> str:
+    """The native percentile interpolation of format ``name`` (``linear`` when unknown)."""
+    r = _READERS.get(name or "")
+    return r.percentiles if r is not None else "linear"
+
+
+def _unknown(path, family: str, why: str) -> InputError:
+    return InputError(why, file=path, expected="one of: " + "; ".join(signatures(family)))
+
+
+def sniff(path, family: str) -> str:
+    """The format name of ``path`` among ``family``'s readers, from its content (never its extension)."""
+    raw = T.read_bytes(path)
+    if not raw.strip():
+        raise InputError("empty file", file=path, expected="an instrument export or sieve table")
+    sample = Sample(Path(path), raw)
+    for r in members(family):
+        if r.sniff is not None and r.binary == sample.is_zip and r.sniff(sample):
+            return r.name
+    raise _unknown(path, family, "unknown workbook layout" if sample.is_zip else "unknown file layout")
