@@ -23,6 +23,15 @@ EXPECTED_FORMAT = {
     "masseygeo__GrainPy__FS21_001.xlsx": "ls_xlsx",
     "HannahBuckland__SwanseaCoulterLPS__MZTEST02_MZPB_03.$ls": "ls_run",
     "HannahBuckland__SwanseaCoulterLPS__MZTEST02_MZPB_03.txt": "ls_report",
+    "meerestier__laserdiffraktometrie_korngroessen__all_quillow_samples.txt": "horiba_la950",
+    "DarioMiroli__Multisizer_Analyser__BEADS_1.54um_Diameter_PBS_05.#m4.XLS": "multisizer4",
+}
+SIEVE_FORMAT = {
+    "Gavin987__grainsizeR__grain.long.csv": "sieve_long",
+    "HannahBuckland__SwanseaCoulterLPS__sieve_data.csv": "sieve",
+    "lornearnold__minimal_discrete_match__sieve_data.csv": "sieve",
+    "reallyTG__typeR__geotech_grainSize_example.csv": "sieve",
+    "sthanhe__ParticleDispersion__particleSize_GRANUSIL7020.csv": "sieve",
 }
 
 pytestmark = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
@@ -161,11 +170,12 @@ def test_ls230_run_file_and_its_text_report():
 # ------------------------------------------------------------------------------------------------ sieves
 
 def test_all_sieve_files_read():
-    files = sorted(SIEVE_DIR.glob("*.csv"))
-    assert len(files) == 4
-    for f in files:
-        d = read_psd(f)
-        assert d.meta["format"] == "sieve"
+    files = sorted(f.name for f in SIEVE_DIR.glob("*.csv"))
+    assert files == sorted(SIEVE_FORMAT)
+    for name, fmt in SIEVE_FORMAT.items():
+        assert sniff(SIEVE_DIR / name) == fmt, name
+        d = read_psd(SIEVE_DIR / name)
+        assert d.meta["format"] == fmt
         assert d.distributions()
 
 

@@ -30,6 +30,7 @@ from labreduce.physics import fluidisation as fl
 from labreduce.pbm import core, hydro
 from labreduce.pbm.config import FlowsheetConfig, Segment
 from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping, thesis_kernels
+from labreduce.readers.psd import bed_psd_classes
 
 
 # ------------------------------------------------------------------------------------------------ grid and PSD
@@ -71,40 +72,6 @@ def gaussian_parameters(mean_um: float, d32_um: float, edges_um: np.ndarray) -> 
     return float(sol[0]), float(abs(sol[1]))
 
 
-def read_psd_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a bed PSD export: two columns ``size_um`` (upper class edge) and ``volume_percent`` (per class).
-
-    Returns (edges_um, fractions). The first class's lower edge is 0. Volume and mass fractions coincide at
-    constant particle density (thesis §6.3.1)."""
-    import pandas as pd
-
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("PSD file not found", file=p)
-    try:
-        df = pd.read_csv(p, comment="#")
-    except Exception as e:  # noqa: BLE001 - any parse failure is bad input
-        raise InputError(f"cannot read PSD CSV: {e}", file=p) from None
-    cols = {c.strip().lower(): c for c in df.columns}
-    if "size_um" not in cols or "volume_percent" not in cols:
-        raise InputError("PSD CSV needs columns size_um and volume_percent", file=p,
-                         expected="size_um,volume_percent", got=list(df.columns))
-    size = pd.to_numeric(df[cols["size_um"]], errors="coerce").to_numpy(float)
-    vol = pd.to_numeric(df[cols["volume_percent"]], errors="coerce").to_numpy(float)
-    for i in range(len(size)):
-        if not np.isfinite(size[i]) or not np.isfinite(vol[i]):
-            raise InputError("not a number", file=p, row=i + 2,
-                             column="size_um" if not np.isfinite(size[i]) else "volume_percent")
-        if vol[i] < 0:
-            raise InputError("negative volume percent", file=p, row=i + 2, column="volume_percent", got=vol[i])
-    if np.any(np.diff(size) <= 0) or size[0] <= 0:
-        raise InputError("sizes must be positive and strictly increasing", file=p, column="size_um")
-    if vol.sum() <= 0:
-        raise InputError("all volume percents are zero", file=p, column="volume_percent")
-    edges = np.concatenate([[0.0], size])
-    return edges, vol / vol.sum()
-
-
 def initial_fractions(cfg: FlowsheetConfig, edges_m: np.ndarray) -> np.ndarray:
     """Initial bed mass fractions on the classes (Gaussian of §6.3.2, a table, or a PSD file rebinned)."""
     psd = cfg.initial_psd
@@ -123,7 +90,7 @@ def initial_fractions(cfg: FlowsheetConfig, edges_m: np.ndarray) -> np.ndarray:
         path = Path(psd["path"])
         if not path.is_absolute() and cfg.source:
             path = Path(cfg.source).parent / path
-        src_e, src_f = read_psd_csv(path)
+        src_e, src_f = bed_psd_classes(path)
     return rebin_fractions(src_e, src_f / src_f.sum(), e_um)
 
 

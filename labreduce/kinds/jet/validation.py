@@ -13,7 +13,8 @@ import pandas as pd
 
 from labreduce.core.errors import InputError
 from labreduce.pbm import cases
-from labreduce.pbm.model import build, read_psd_csv, rebin_fractions, run
+from labreduce.pbm.model import build, rebin_fractions, run
+from labreduce.readers.psd import bed_psd_classes
 
 
 def relative_error_percent(d_exp: float, d_sim: float) -> float:
@@ -182,8 +183,8 @@ class ValidationResult:
 def validate(initial_psd, final_psd, history, kernels=None, *, scheme: str = "fast", dt: float | None = None,
              kernel_source: str | None = None, progress=None) -> ValidationResult:
     """Run the validation: FB with the history's set-up, on the initial PSD's classes."""
-    e_i, x_i = read_psd_csv(initial_psd)
-    e_f, x_f = read_psd_csv(final_psd)
+    e_i, x_i = bed_psd_classes(initial_psd)
+    e_f, x_f = bed_psd_classes(final_psd)
     if len(e_f) != len(e_i) or not np.allclose(e_f, e_i, rtol=1e-6):
         x_f = rebin_fractions(e_f, x_f, e_i)
     segs, setup = history_from_jet_workbook(history)
