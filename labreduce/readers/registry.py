@@ -44,6 +44,7 @@ class Sample:
 
     path: Path
     raw: bytes
+    truncated: bool = False  # ``raw`` is only the head of a large file
     _memo: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
@@ -52,7 +53,10 @@ class Sample:
 
     @cached_property
     def lines(self) -> list[str]:
-        """The first :data:`SNIFF_LINES` lines (decoding errors are the file's error, raised here)."""
+        """The first :data:`SNIFF_LINES` lines (decoding errors are the file's error, raised here; the head of a
+        large file, possibly cut inside a character, is decoded as UTF-8 with replacement)."""
+        if self.truncated:
+            return T.split_lines(self.raw.decode("utf-8-sig", errors="replace"))[:SNIFF_LINES]
         text, _ = T.decode(T.drop_stray_nul(self.raw), file=self.path)
         return T.split_lines(text)[:SNIFF_LINES]
 
@@ -158,13 +162,29 @@ def _unknown(path, family: str, why: str) -> InputError:
     return InputError(why, file=path, expected="one of: " + "; ".join(signatures(family)))
 
 
-def sniff(path, family: str) -> str:
-    """The format name of ``path`` among ``family``'s readers, from its content (never its extension)."""
-    raw = T.read_bytes(path)
-    if not raw.strip():
-        raise InputError("empty file", file=path, expected="an instrument export or sieve table")
-    sample = Sample(Path(path), raw)
+def match(sample: Sample, family: str) -> Reader | None:
+    """The first of ``family``'s readers (by priority) whose sniff test accepts ``sample``, or None."""
     for r in members(family):
         if r.sniff is not None and r.binary == sample.is_zip and r.sniff(sample):
-            return r.name
-    raise _unknown(path, family, "unknown workbook layout" if sample.is_zip else "unknown file layout")
+            return r
+    return None
+
+
+def sample_of(path, head_bytes: int | None = None) -> Sample:
+    """A :class:`Sample` of ``path``: all of it, or only its first ``head_bytes`` (large streamed exports)."""
+    if head_bytes is None:
+        return Sample(Path(path), T.read_bytes(path))
+    with open(T.existing(path), "rb") as fh:
+        raw = fh.read(head_bytes + 1)
+    return Sample(Path(path), raw[:head_bytes], truncated=len(raw) > head_bytes)
+
+
+def sniff(path, family: str) -> str:
+    """The format name of ``path`` among ``family``'s readers, from its content (never its extension)."""
+    sample = sample_of(path)
+    if not sample.raw.strip():
+        raise InputError("empty file", file=path, expected="an instrument export or sieve table")
+    r = match(sample, family)
+    if r is None:
+        raise _unknown(path, family, "unknown workbook layout" if sample.is_zip else "unknown file layout")
+    return r.name

@@ -13,11 +13,16 @@ from labreduce.core.errors import Flag, InputError
 ZIP_MAGIC = b"PK\x03\x04"
 
 
-def read_bytes(path) -> bytes:
+def existing(path) -> Path:
+    """``path`` as a Path, or an InputError when it is not a file."""
     p = Path(path)
     if not p.is_file():
         raise InputError("file not found", file=p, expected="an existing file")
-    return p.read_bytes()
+    return p
+
+
+def read_bytes(path) -> bytes:
+    return existing(path).read_bytes()
 
 
 def decode(raw: bytes, file=None) -> tuple[str, str]:
