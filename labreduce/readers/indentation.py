@@ -27,6 +27,7 @@ import numpy as np
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.units import ureg
 from labreduce.readers import text as T
+from labreduce.readers.registry import register
 from labreduce.readers.workbook import xlsx_sheets
 
 #: Low-load head of the Micro Materials NanoTest (the thesis's instrument): 500 mN maximum load.
@@ -315,6 +316,30 @@ def _xlsx_rows(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
     return xlsx_sheets(path)  # the workbook reader's zip-bomb guard and cached-values reader
 
 
+def _has_curve_header(sample) -> bool:
+    """A text export whose leading lines hold a header naming a depth and a load column."""
+    try:
+        _find_header(_split_lines("\n".join(sample.lines)), {"file": sample.path})
+    except InputError:
+        return False
+    return True
+
+
+def _has_curve_sheet(sample) -> bool:
+    """A workbook with at least one sheet holding a depth/load header."""
+    for rows in sample.memo("xlsx_sheets", lambda: xlsx_sheets(sample.path)).values():
+        try:
+            _find_header(rows, {"file": sample.path})
+        except InputError:
+            continue
+        return True
+    return False
+
+
+@register("indentation_xlsx", family="indentation", priority=20, sniff=_has_curve_sheet, binary=True,
+          signature="a workbook with one sheet per indent, each with depth and load columns")
+@register("indentation_text", family="indentation", priority=10, sniff=_has_curve_header,
+          signature="a header row naming a depth and a load column ('Depth (nm)', 'Load (mN)')")
 def read_indentation_file(path: str | Path, **limits) -> list[IndentCurve]:
     """Read one export: a CSV/TXT (one indent) or an XLSX (one indent per sheet; sheets without a depth/load
     header, such as an ``instructions`` or ``summary`` sheet, are skipped)."""
