@@ -106,6 +106,38 @@ def read_text(path) -> tuple[str, str]:
     return decode(raw, file=path)
 
 
+def read_table(path, *, stray_nul: bool = False) -> tuple[list[list[str]], str, str, str]:
+    """(rows of cells, encoding, delimiter, decimal mark) of a delimited text export.
+
+    ``stray_nul``: ignore NUL bytes at the end of the file (see :func:`drop_stray_nul`).
+    """
+    raw = read_bytes(path)
+    text, enc = decode(drop_stray_nul(raw) if stray_nul else raw, file=path)
+    lines = split_lines(text)
+    delim = sniff_delimiter(lines)
+    rows = split_rows(lines, delim)
+    return rows, enc, delim, guess_decimal(rows, delim)
+
+
+def header_row(rows: list[list[str]], *, file, expected: str) -> int:
+    """Index of the first non-blank row (the header); an empty file is an InputError."""
+    i = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
+    if i is None:
+        raise InputError("empty file", file=file, expected=expected)
+    return i
+
+
+def data_rows(rows: list[list[str]], width: int, *, file, start: int = 2):
+    """(row number a person sees, cells) of the non-blank rows, from row ``start`` (1-based); a row with fewer
+    than ``width`` cells is a truncated file."""
+    for i, r in enumerate(rows, start=start):
+        if not any(c.strip() for c in r):
+            continue
+        if len(r) < width:
+            raise InputError("short row (truncated file?)", file=file, row=i, expected=f"{width} cells", got=len(r))
+        yield i, r
+
+
 def split_lines(text: str) -> list[str]:
     """Split on CRLF, LF or bare CR (Multisizer 3 writes old-Mac CR line ends)."""
     return re.split(r"\r\n|\n|\r", text)

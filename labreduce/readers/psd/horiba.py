@@ -109,13 +109,9 @@ def _record(cells, names, j0, scale, *, file, row, decimal, flags):
           signature="'Diameter(µm) | q(%) | UnderSize(%)' columns (Horiba LA-950/960 export)")
 def read_horiba(path) -> PSDData:
     """Read a Horiba LA-950/960 export: one record per data row (see the module docstring for the layout)."""
-    text, enc = T.decode(T.drop_stray_nul(T.read_bytes(path)), file=path)
-    lines = T.split_lines(text)
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
-    h = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
-    names = [T.norm_header(c) for c in rows[h]] if h is not None else []
+    rows, enc, delim, dec = T.read_table(path, stray_nul=True)
+    h = T.header_row(rows, file=path, expected="a header row and one row per measurement")
+    names = [T.norm_header(c) for c in rows[h]]
     j0 = next((j for j, c in enumerate(names) if _TABLE_START.match(c)), None)
     if j0 is None:
         raise InputError("not a Horiba export", file=path, row=1, expected="a 'Diameter(µm)' column")

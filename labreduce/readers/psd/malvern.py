@@ -241,11 +241,7 @@ def _tidy_many(records: list[tuple]) -> pd.DataFrame:
           sniff=lambda s: any(RESULT_HEADER in ln.lower() for ln in s.lines[:3]))
 def read_mastersizer_csv(path) -> PSDData:
     """Read a Mastersizer 2000/3000 wide CSV export (any quoting, comma/semicolon/tab, decimal comma)."""
-    text, enc = T.read_text(path)
-    lines = T.split_lines(text)
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
+    rows, enc, delim, dec = T.read_table(path)
     d = parse_wide_rows(rows, file=path, decimal=dec, fmt="mastersizer_csv")
     d.meta.update(encoding=enc, delimiter=delim, decimal=dec)
     return d
@@ -315,11 +311,7 @@ def read_mastersizer_result_table(path) -> PSDData:
     ``Average of '<name>'`` rows are kept as records with ``average=True``. ``D [4,3]``/``D [3,2]`` columns, if
     present, become ``d43_um``/``d32_um``.
     """
-    text, enc = T.read_text(path)
-    lines = [ln for ln in T.split_lines(text)]
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
+    rows, enc, delim, dec = T.read_table(path)
     hi = next((i for i, r in enumerate(rows) if any(_norm(c) == "record number" for c in r)), None)
     if hi is None or not any(re.match(r"^dx ?\(\d+(\.\d+)?\)$", _norm(c)) for c in rows[hi]):
         raise InputError("not a Mastersizer result table", file=path,
@@ -381,11 +373,7 @@ def read_mastersizer_size_classes(path) -> PSDData:
     Sizes are class edges; the density on a row is the % in the class from that size to the next one, so the
     last row (top edge) carries 0 or nothing. A number density column (``Number Density (%)``) gives basis q0.
     """
-    text, enc = T.read_text(path)
-    lines = T.split_lines(text)
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
+    rows, enc, delim, dec = T.read_table(path)
     hi = None
     for i, r in enumerate(rows[:40]):
         n = [_norm(c) for c in r]

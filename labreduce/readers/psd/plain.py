@@ -19,20 +19,11 @@ from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, basis_order, concat_tables, edges_from_classes, tidy_table
 
 
-def _rows(path):
-    text, enc = T.read_text(path)
-    lines = T.split_lines(text)
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
-    return rows, enc, delim, dec
-
-
 @register("tidy_csv", family="psd", priority=110, percentiles="linear",
           signature="'size_lo_um, size_hi_um, fraction' header (tidy CSV)",
           sniff=lambda s: "size_lo_um" in s.header and "size_hi_um" in s.header)
 def read_tidy_csv(path) -> PSDData:
-    rows, enc, delim, dec = _rows(path)
+    rows, enc, delim, dec = T.read_table(path)
     hdr = [T.norm_header(c) for c in rows[0]] if rows else []
     need = ["size_lo_um", "size_hi_um", "fraction"]
     if not all(c in hdr for c in need):
@@ -42,12 +33,7 @@ def read_tidy_csv(path) -> PSDData:
     jb = hdr.index("basis") if "basis" in hdr else None
     jr = hdr.index("record") if "record" in hdr else None
     recs: dict[tuple, list] = {}
-    for i, r in enumerate(rows[1:], start=2):
-        if not any(c.strip() for c in r):
-            continue
-        if len(r) < len(hdr):
-            raise InputError("short row (truncated file?)", file=path, row=i, expected=f"{len(hdr)} cells",
-                             got=len(r))
+    for i, r in T.data_rows(rows[1:], len(hdr), file=path):
         lo = T.number(r[jl], file=path, row=i, column="size_lo_um", decimal=dec)
         hi = T.number(r[jh], file=path, row=i, column="size_hi_um", decimal=dec)
         f = T.number(r[jf], file=path, row=i, column="fraction", decimal=dec)
@@ -87,10 +73,8 @@ def _two_text_cells(sample) -> bool:
 @register("two_column_csv", family="psd", priority=130, percentiles="linear",
           signature="a two-column size/value header (plain CSV)", sniff=_two_text_cells)
 def read_two_column_csv(path) -> PSDData:
-    rows, enc, delim, dec = _rows(path)
-    hi = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
-    if hi is None:
-        raise InputError("empty file", file=path, expected="a header row and data rows")
+    rows, enc, delim, dec = T.read_table(path)
+    hi = T.header_row(rows, file=path, expected="a header row and data rows")
     hdr = rows[hi]
     if len([c for c in hdr if c.strip()]) != 2 or any(T.is_number(c, dec) for c in hdr if c.strip()):
         raise InputError("not a two-column distribution", file=path, row=hi + 1,
@@ -152,18 +136,13 @@ def read_gs_package_results(path) -> PSDData:
     """GS-Package (SKLEC-LAOLee/GS-Package) 'AllData' statistics CSV: one row per sample, statistics only
     (``d05..d95`` in µm, ``Dm_um``, Folk & Ward ``dm_Folk_um, sigma_Folk, sk_Folk, kg_Folk``, McManus moments).
     Kept as third-party reference values in ``reported``; the table is empty."""
-    rows, enc, delim, dec = _rows(path)
+    rows, enc, delim, dec = T.read_table(path)
     hdr = [c.strip() for c in rows[0]] if rows else []
     if not {"d50", "dm_Folk_um", "sigma_Folk"} <= set(hdr):
         raise InputError("not a GS-Package results table", file=path, row=1,
                          expected="columns d50, dm_Folk_um, sigma_Folk")
     records = []
-    for i, r in enumerate(rows[1:], start=2):
-        if not any(c.strip() for c in r):
-            continue
-        if len(r) < len(hdr):
-            raise InputError("short row (truncated file?)", file=path, row=i, expected=f"{len(hdr)} cells",
-                             got=len(r))
+    for i, r in T.data_rows(rows[1:], len(hdr), file=path):
         rep, meta = {}, {"record": len(records) + 1, "row": i}
         for h, c in zip(hdr, r):
             v = T.optional_number(c, dec)

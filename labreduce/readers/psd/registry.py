@@ -7,7 +7,6 @@ live view ``format name -> read function`` of the family. A file matching no sig
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 
 from labreduce.core.errors import InputError
 from labreduce.psd.distribution import PSDData

@@ -106,14 +106,8 @@ def retained_edges(openings_um: np.ndarray) -> np.ndarray:
           sniff=lambda s: re.search(r"sieve|mesh|phi|designation|aperture|retained", s.header) is not None)
 def read_sieve_csv(path) -> PSDData:
     """Read a sieve analysis CSV (retained per sieve, wide multi-sample, or % passing)."""
-    text, enc = T.read_text(path)
-    lines = [ln for ln in T.split_lines(text)]
-    delim = T.sniff_delimiter(lines)
-    rows = [r for r in T.split_rows(lines, delim)]
-    dec = T.guess_decimal(rows, delim)
-    hi = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
-    if hi is None:
-        raise InputError("empty file", file=path, expected="a header row and sieve rows")
+    rows, enc, delim, dec = T.read_table(path)
+    hi = T.header_row(rows, file=path, expected="a header row and sieve rows")
     hdr = rows[hi]
     nh = [T.norm_header(c) for c in hdr]
     js = next((j for j, c in enumerate(nh) if _SIZE_HEADER.search(c)), None)

@@ -43,11 +43,7 @@ def _to_um(x: float, unit: str) -> float:
 def _samples(rows, hdr, unit, *, file, decimal) -> dict[str, list[tuple[float, float]]]:
     """sample name -> [(size µm, amount)] in file order; a ``pan`` size is 0."""
     out: dict[str, list[tuple[float, float]]] = {}
-    for i, r in enumerate(rows, start=2):
-        if not any(c.strip() for c in r):
-            continue
-        if len(r) < 3:
-            raise InputError("short row (truncated file?)", file=file, row=i, expected="3 cells", got=len(r))
+    for i, r in T.data_rows(rows, 3, file=file):
         name = r[0].strip().strip('"')
         size = 0.0 if r[1].strip().lower() == "pan" else _to_um(
             T.number(r[1], file=file, row=i, column=hdr[1], decimal=decimal, what="a sieve size"), unit)
@@ -80,11 +76,7 @@ def _one_sample(name, items, k, *, file, column, percent, flags):
           signature="'sample, size, proportion' header (long sieve table, grainsizeR)")
 def read_sieve_long(path) -> PSDData:
     """Read a long sieve table (one row per sample and size; see the module docstring)."""
-    text, enc = T.read_text(path)
-    lines = T.split_lines(text)
-    delim = T.sniff_delimiter(lines)
-    rows = T.split_rows(lines, delim)
-    dec = T.guess_decimal(rows, delim)
+    rows, enc, delim, dec = T.read_table(path)
     hdr = [T.norm_header(c.strip('"')) for c in rows[0]] if rows else []
     m = _SIZE.match(hdr[1]) if len(hdr) == 3 else None
     if m is None:
