@@ -258,15 +258,6 @@ def iter_liggghts_chunks(path: Path, spec: StreamSpec, dt: float, columns: dict[
     yield from _time_grouped(raw(), path)
 
 
-def is_dump(path: Path) -> bool:
-    """A LIGGGHTS/LAMMPS dump (first non-blank line ``ITEM: TIMESTEP``)?"""
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
-        for line in fh:
-            if line.strip():
-                return line.strip().startswith("ITEM:")
-    return False
-
-
 # ------------------------------------------------------------------------------------------------ collision type
 
 def collision_is_pw(chunk: pd.DataFrame, file) -> np.ndarray:
@@ -324,6 +315,11 @@ def read_dem_csv(path: Path, stream: str, meta: SimulationMeta, chunksize: int =
     """Chunks of a delimited DEM export (EDEM CSV)."""
     yield from iter_csv_chunks(path, STREAMS[stream], chunksize=chunksize, need_position=need_position,
                                constants=meta.constants.get(Path(path).name))
+
+
+def is_dump(path: Path) -> bool:
+    """A LIGGGHTS/LAMMPS dump (first non-blank line ``ITEM: TIMESTEP``)?"""
+    return _is_dump(registry.sample_of(path, head_bytes=SNIFF_BYTES))
 
 
 def iter_stream(path: Path, stream: str, meta: SimulationMeta, chunksize: int = DEFAULT_CHUNK_ROWS,
