@@ -26,6 +26,9 @@ import numpy as np
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.units import ureg
+from labreduce.readers import text as T
+from labreduce.readers.registry import register
+from labreduce.readers.workbook import xlsx_sheets
 
 #: Low-load head of the Micro Materials NanoTest (the thesis's instrument): 500 mN maximum load.
 DEFAULT_INSTRUMENT_MAX_LOAD_N = 0.5
@@ -74,17 +77,8 @@ class IndentCurve:
 # ------------------------------------------------------------------------------------------------ text level
 
 def _decode(raw: bytes, path: Path) -> str:
-    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
-        return raw.decode("utf-16")
-    if raw.startswith(b"\xef\xbb\xbf"):
-        return raw[3:].decode("utf-8")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        if b"\x00" in raw[:4096]:
-            raise InputError("binary file, not a text export", file=path,
-                             expected="a CSV/TXT load-displacement export") from None
-        return raw.decode("cp1252", errors="replace")
+    return T.decode_export(raw, path, binary="binary file, not a text export",
+                           expected="a CSV/TXT load-displacement export", cp1252_errors="replace")
 
 
 def _split_lines(text: str) -> list[tuple[int, list[str]]]:
@@ -319,11 +313,33 @@ def curve_from_rows(rows: list[tuple[int, list[Any]]], *, file: Path, sheet: str
 
 
 def _xlsx_rows(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
-    from labreduce.readers.workbook import _xlsx_sheets  # shared zip-bomb guard and cached-values reader
-
-    return _xlsx_sheets(path)
+    return xlsx_sheets(path)  # the workbook reader's zip-bomb guard and cached-values reader
 
 
+def _has_curve_header(sample) -> bool:
+    """A text export whose leading lines hold a header naming a depth and a load column."""
+    try:
+        _find_header(_split_lines("\n".join(sample.lines)), {"file": sample.path})
+    except InputError:
+        return False
+    return True
+
+
+def _has_curve_sheet(sample) -> bool:
+    """A workbook with at least one sheet holding a depth/load header."""
+    for rows in sample.memo("xlsx_sheets", lambda: xlsx_sheets(sample.path)).values():
+        try:
+            _find_header(rows, {"file": sample.path})
+        except InputError:
+            continue
+        return True
+    return False
+
+
+@register("indentation_xlsx", family="indentation", priority=20, sniff=_has_curve_sheet, binary=True,
+          signature="a workbook with one sheet per indent, each with depth and load columns")
+@register("indentation_text", family="indentation", priority=10, sniff=_has_curve_header,
+          signature="a header row naming a depth and a load column ('Depth (nm)', 'Load (mN)')")
 def read_indentation_file(path: str | Path, **limits) -> list[IndentCurve]:
     """Read one export: a CSV/TXT (one indent) or an XLSX (one indent per sheet; sheets without a depth/load
     header, such as an ``instructions`` or ``summary`` sheet, are skipped)."""

@@ -11,8 +11,9 @@ import numpy as np
 from labreduce.kinds.jet import figures, report
 from labreduce.kinds.jet.schema import read_jet_workbook
 from labreduce.pbm import cases, parse, run_config
-from labreduce.pbm.model import read_psd_csv, rebin_fractions
+from labreduce.pbm.model import rebin_fractions
 from labreduce.physics import fluidisation as fl
+from labreduce.readers.psd import bed_psd_classes
 
 POROUS_D_OR_M = 0.005  # orifice size the PBM is given for porous-base segments (u_jet = 0: no jet flow)
 
@@ -128,8 +129,8 @@ class ValidationResult:
 def validate(initial_psd, final_psd, history, kernels=None, *, scheme: str = "fast", dt: float | None = None,
              kernel_source: str | None = None, progress=None) -> ValidationResult:
     """Run the validation: FB with the history's set-up, on the initial PSD's classes."""
-    e_i, x_i = read_psd_csv(initial_psd)
-    e_f, x_f = read_psd_csv(final_psd)
+    e_i, x_i = bed_psd_classes(initial_psd)
+    e_f, x_f = bed_psd_classes(final_psd)
     if len(e_f) != len(e_i) or not np.allclose(e_f, e_i, rtol=1e-6):
         x_f = rebin_fractions(e_f, x_f, e_i)
     segs, setup = history_from_jet_workbook(history)

@@ -1,5 +1,6 @@
 """Shared text handling for instrument exports: encoding detection, line splitting, delimiter and decimal-comma
-sniffing, number parsing. Every failure is an :class:`InputError` naming the file and what was expected."""
+sniffing, number parsing, unit suffixes inside cells. Every failure is an :class:`InputError` naming the file
+and what was expected."""
 from __future__ import annotations
 
 import csv
@@ -7,16 +8,21 @@ import io
 import re
 from pathlib import Path
 
-from labreduce.core.errors import InputError
+from labreduce.core.errors import Flag, InputError
 
 ZIP_MAGIC = b"PK\x03\x04"
 
 
-def read_bytes(path) -> bytes:
+def existing(path) -> Path:
+    """``path`` as a Path, or an InputError when it is not a file."""
     p = Path(path)
     if not p.is_file():
         raise InputError("file not found", file=p, expected="an existing file")
-    return p.read_bytes()
+    return p
+
+
+def read_bytes(path) -> bytes:
+    return existing(path).read_bytes()
 
 
 def decode(raw: bytes, file=None) -> tuple[str, str]:
@@ -51,6 +57,42 @@ def decode(raw: bytes, file=None) -> tuple[str, str]:
         return raw.decode("cp1252", errors="strict" if _cp1252_ok(raw) else "replace"), "cp1252"
 
 
+def drop_stray_nul(raw: bytes) -> bytes:
+    """``raw`` without NUL bytes at its end when the rest holds none (some exporters, e.g. Horiba's, end the
+    file with a stray NUL); UTF-16 text (NUL in every other byte) is left alone."""
+    body = raw.rstrip(b"\x00")
+    return body if len(body) < len(raw) and b"\x00" not in body else raw
+
+
+def decode_export(raw: bytes, path, *, binary: str, expected: str, cp1252_errors: str = "strict") -> str:
+    """Decode a data-entry CSV or an instrument text export: BOM-marked UTF-16/UTF-8, then UTF-8, then cp1252.
+
+    NUL bytes in the first 4 kB of a file that is not UTF-8 mean binary content (or BOM-less UTF-16): an
+    :class:`InputError` with message ``binary`` and ``expected``. ``cp1252_errors`` is the codec's error mode.
+    """
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return raw.decode("utf-16")
+    if raw.startswith(b"\xef\xbb\xbf"):
+        return raw[3:].decode("utf-8")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    if b"\x00" in raw[:4096]:
+        raise InputError(binary, file=path, expected=expected)
+    return raw.decode("cp1252", errors=cp1252_errors)
+
+
+_VALUE_UNIT = re.compile(r"^\s*(?P<value>[^()\s]+)\s*\((?P<unit>[^()]*)\)\s*$")
+
+
+def value_and_unit(cell) -> tuple[str, str | None]:
+    """Split a cell like ``207.05548(µm)`` or `` 85.9(%)`` into (``207.05548``, ``µm``); (cell, None) if no unit."""
+    s = str(cell if cell is not None else "").strip().strip('"').strip()
+    m = _VALUE_UNIT.match(s)
+    return (m.group("value"), m.group("unit").strip()) if m else (s, None)
+
+
 def _cp1252_ok(raw: bytes) -> bool:
     try:
         raw.decode("cp1252")
@@ -62,6 +104,38 @@ def _cp1252_ok(raw: bytes) -> bool:
 def read_text(path) -> tuple[str, str]:
     raw = read_bytes(path)
     return decode(raw, file=path)
+
+
+def read_table(path, *, stray_nul: bool = False) -> tuple[list[list[str]], str, str, str]:
+    """(rows of cells, encoding, delimiter, decimal mark) of a delimited text export.
+
+    ``stray_nul``: ignore NUL bytes at the end of the file (see :func:`drop_stray_nul`).
+    """
+    raw = read_bytes(path)
+    text, enc = decode(drop_stray_nul(raw) if stray_nul else raw, file=path)
+    lines = split_lines(text)
+    delim = sniff_delimiter(lines)
+    rows = split_rows(lines, delim)
+    return rows, enc, delim, guess_decimal(rows, delim)
+
+
+def header_row(rows: list[list[str]], *, file, expected: str) -> int:
+    """Index of the first non-blank row (the header); an empty file is an InputError."""
+    i = next((i for i, r in enumerate(rows) if any(c.strip() for c in r)), None)
+    if i is None:
+        raise InputError("empty file", file=file, expected=expected)
+    return i
+
+
+def data_rows(rows: list[list[str]], width: int, *, file, start: int = 2):
+    """(row number a person sees, cells) of the non-blank rows, from row ``start`` (1-based); a row with fewer
+    than ``width`` cells is a truncated file."""
+    for i, r in enumerate(rows, start=start):
+        if not any(c.strip() for c in r):
+            continue
+        if len(r) < width:
+            raise InputError("short row (truncated file?)", file=file, row=i, expected=f"{width} cells", got=len(r))
+        yield i, r
 
 
 def split_lines(text: str) -> list[str]:
@@ -172,8 +246,6 @@ PERCENT_SUM_FLAG = 0.5    # % points: outside 100 ± this it is accepted, renorm
 def check_percent_sum(values, *, file, where: str, flags: list, row=None, column=None) -> float:
     """Check that class percentages sum to about 100; returns the sum. Far off -> InputError; a little off ->
     a Flag (the fractions are renormalised by the caller)."""
-    from labreduce.core.errors import Flag
-
     s = float(sum(values))
     if abs(s - 100.0) > PERCENT_SUM_ERROR:
         raise InputError(f"{where}: class percentages sum to {s:.4g} %", file=file, row=row, column=column,
