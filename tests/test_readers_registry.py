@@ -5,7 +5,6 @@ from pathlib import Path
 import pytest
 
 from labreduce.core.errors import InputError
-from labreduce.psd import stats as S
 from labreduce.psd.distribution import PSDData, tidy_table
 from labreduce.readers import registry
 from labreduce.readers.dem import iter_stream
@@ -34,10 +33,13 @@ def test_unknown_layout_lists_every_signature(tmp_path):
         assert sig in str(e.value)
 
 
-def test_native_percentiles_agree_with_the_statistics_table():
-    # psd.stats keeps a format -> interpolation table for callers that only know a format name; the readers'
-    # declarations are the source, the table must agree with them
-    for fmt, interp in S.NATIVE_INTERPOLATION.items():
+def test_native_percentiles_are_declared_by_the_readers():
+    # the conventions the agreement tests established (docs/psd.md): Mastersizer 2000 smooth, LS/Multisizer/CAMSIZER
+    # linear, Horiba log; each is declared once, by its reader, and read_psd stamps it into the data
+    expected = {"mastersizer_csv": "pchip", "mastersizer_xlsx": "pchip", "mastersizer_size_classes": "pchip",
+                "ls_run": "linear", "ls_report": "linear", "ls_xlsx": "linear", "multisizer": "linear",
+                "camsizer_xle": "linear"}
+    for fmt, interp in expected.items():
         assert registry.native_percentiles(fmt) == interp, fmt
     assert registry.native_percentiles("horiba_la950") == "log"
     assert registry.native_percentiles("no such format") == "linear"
@@ -56,6 +58,9 @@ def test_a_new_member_registers_itself_and_is_sniffed_first(tmp_path, monkeypatc
     assert sniff(f) == "toy_export" and "toy_export" in READERS
     d = read_psd(f)
     assert d.distributions()[0].n_classes == 2 and native_interpolation(d) == "log"
+    # the convention travels with the data: percentiles "auto" take the reader's, not a table kept elsewhere
+    from labreduce.psd.samples import resolve_interpolation
+    assert d.meta["percentiles"] == "log" and resolve_interpolation(d, "auto") == "log"
     with pytest.raises(ValueError, match="twice"):
         registry.register("toy_export", family="psd", priority=2, signature="", sniff=None)(lambda p: None)
 

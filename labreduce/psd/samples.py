@@ -2,7 +2,7 @@
 
 :func:`record_stats` takes what a reader returned (:class:`~labreduce.psd.distribution.PSDData`: records,
 distributions, format, flags) and gives one dict per record: volume-basis percentiles Dv10/Dv50/Dv90 by the
-instrument family's own interpolation (:data:`labreduce.psd.stats.NATIVE_INTERPOLATION`), the moment means D[3,2],
+instrument family's own interpolation (``data.meta["percentiles"]``, stamped by the reader registry), the moment means D[3,2],
 D[4,3] (ISO 9276-2 Eq. 7), span, modes, Folk & Ward, and the statistics the file itself reports.
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ def _finite(x):
 
 def resolve_interpolation(data, interpolation: str) -> str:
     """``"auto"``: the instrument family's own percentile convention; else ``interpolation`` itself."""
-    return S.native_interpolation(data.meta.get("format")) if interpolation == "auto" else interpolation
+    return data.meta.get("percentiles", "linear") if interpolation == "auto" else interpolation
 
 
 def _volume_stats(v: PSD, interp: str, centre: str) -> dict:

@@ -393,14 +393,3 @@ def require_distribution(data, file=None) -> list[PSD]:
         raise InputError("file has no size distribution (statistics only)", file=file or data.meta.get("file"),
                          expected="size classes with fractions")
     return ds
-
-
-# Interpolation that reproduces each instrument family's own percentiles (see the agreement tests).
-NATIVE_INTERPOLATION = {"mastersizer_csv": "pchip", "mastersizer_xlsx": "pchip", "mastersizer_size_classes": "pchip",
-                        "ls_run": "linear", "ls_report": "linear", "ls_xlsx": "linear", "multisizer": "linear",
-                        "camsizer_xle": "linear"}
-
-
-def native_interpolation(fmt: str | None) -> str:
-    """The percentile interpolation matching the instrument family's software (``linear`` when unknown)."""
-    return NATIVE_INTERPOLATION.get(fmt or "", "linear")

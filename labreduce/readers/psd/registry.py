@@ -56,6 +56,8 @@ def read_psd(path, format: str | None = None) -> PSDData:
         raise InputError(f"damaged {fmt} file ({type(e).__name__})", file=path,
                          expected=f"the complete {fmt} layout") from None
     data.meta.setdefault("format", fmt)
+    # the reader's declared percentile convention travels with the data (psd.samples reads it for "auto")
+    data.meta.setdefault("percentiles", registry.native_percentiles(data.meta["format"]))
     return data
 
 
