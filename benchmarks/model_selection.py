@@ -66,7 +66,8 @@ def main(argv=None):
     from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
     from labreduce.fits.modelselect import SelectionPolicy, compare_intercept
-    from labreduce.kinds.impact.reduction import breakability_line, impact_group, select_breakability_line
+    from labreduce.kinds.impact.reduction import breakability_line, select_breakability_line
+    from labreduce.physics.impact import impact_group
 
     from labreduce.cli.bench import load_generator
 

@@ -19,7 +19,7 @@ import pandas as pd
 
 from labreduce.readers.workbook import write_workbook
 from labreduce.physics.breakage import cutoff_sieve, representative_size
-from labreduce.kinds.impact.reduction import chipping_extent
+from labreduce.physics.impact import chipping_extent
 
 SEED = 20190301
 MATERIALS = {"F-CLC": 3300.0, "E-CLC": 3000.0}

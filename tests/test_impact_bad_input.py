@@ -89,7 +89,7 @@ def test_missing_sheet_and_non_workbook(tmp_path, capsys):
 def test_unit_in_header_is_converted(tmp_path, capsys):
     r = BASE_RUNS.copy()
     r["m_feed_mg"] = r.pop("m_feed_g") * 1000
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
 
     a = reduce(make_book(tmp_path / "g"))
     b = reduce(make_book(tmp_path / "mg", runs=r))
@@ -98,12 +98,12 @@ def test_unit_in_header_is_converted(tmp_path, capsys):
 
 
 def test_row_order_does_not_change_the_fit(tmp_path):
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
     from conftest import RAW
 
     res = reduce(RAW / "impact" / "impact_F-CLC_washed.xlsx")
     from labreduce.readers.workbook import read_workbook
-    from labreduce.kinds.impact.kind import SCHEMA
+    from labreduce.kinds.impact import SCHEMA
 
     wb = read_workbook(RAW / "impact" / "impact_F-CLC_washed.xlsx", SCHEMA)
     d = tmp_path / "shuffled"
@@ -146,7 +146,7 @@ def test_density_from_the_campaign_characterisation_when_not_typed(tmp_path, cap
     book = camp / "impact" / "book"
     make_book(book)
     (book / "materials.csv").unlink()
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
     from labreduce.campaign.materials import load_materials
 
     res = reduce(camp / "impact")

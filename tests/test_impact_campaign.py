@@ -13,7 +13,7 @@ GENERATING = {("F-CLC", True): (2.69e-5, 2.32e-5), ("E-CLC", True): (1.05e-4, 1.
 
 @pytest.fixture(scope="module")
 def impact_result():
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
 
     return reduce(RAW / "impact")
 
@@ -25,7 +25,7 @@ def test_generator_is_reproducible(tmp_path):
 
     subprocess.run([sys.executable, str(RAW.parent / "scripts" / "generate_impact.py"), "--out", str(tmp_path)],
                    check=True, capture_output=True)
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
 
     a = reduce(tmp_path).to_json()
     b = reduce(RAW / "impact").to_json()
@@ -52,7 +52,7 @@ def test_non_washed_material_has_no_transition_velocity(impact_result):
 
 
 def test_ols_is_selectable_and_differs(impact_result):
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
 
     ols = reduce(RAW / "impact", fit_weighting="ols", model_selection="full")  # the estimator, not the selection
     f_ols = next(f for f in ols.fits if (f.material, f.washed) == ("F-CLC", True))
@@ -129,7 +129,7 @@ def test_template_round_trip(tmp_path, capsys):
     wb = openpyxl.load_workbook(t)
     assert wb.sheetnames[0] == "instructions"
     assert {"runs", "materials", "sit_calibration", "sieve_analysis"} <= set(wb.sheetnames)
-    from labreduce.kinds.impact.kind import SCHEMA, reduce
+    from labreduce.kinds.impact import SCHEMA, reduce
     from labreduce.readers.workbook import read_workbook
 
     wbk = read_workbook(t, SCHEMA)

@@ -24,7 +24,6 @@ def generator():
 
 
 def _reduce(g, seed, b_sp, **settings):
-    import labreduce.kinds.impact.kind  # noqa: F401  (attaches the kernels and report methods)
     from labreduce.kinds.impact.reduction import reduce_impact_tables
 
     saved = dict(g.TRUE)
@@ -113,7 +112,7 @@ def test_a_real_intercept_is_kept_and_recovered(generator):
 def test_test_and_interval_agree_on_the_example(capsys):
     """The HC3 Wald F-test is the squared t-test of b_sp: the intercept is dropped exactly when its 95 % interval
     contains zero."""
-    from labreduce.kinds.impact.kind import reduce
+    from labreduce.kinds.impact import reduce
 
     r = reduce(RAW / "impact")
     for f in r.fits:

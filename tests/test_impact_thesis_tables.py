@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from labreduce.physics.breakage import cutoff_sieve, fragmentation_threshold, representative_size, truncate
-from labreduce.kinds.impact.reduction import transition_velocity
+from labreduce.physics.impact import transition_velocity
 
 TABLE_3_1 = [((355, 400), 300, 0.39), ((300, 355), 250, 0.42), ((250, 280), 212, 0.39), ((212, 250), 180, 0.38),
              ((180, 212), 150, 0.42)]

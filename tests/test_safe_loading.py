@@ -21,7 +21,7 @@ import pytest
 
 from conftest import RAW, ROOT, run_cli
 from labreduce.core.errors import InputError
-from labreduce.kinds.impact.kind import SCHEMA as IMPACT_SCHEMA
+from labreduce.kinds.impact.schema import SCHEMA as IMPACT_SCHEMA
 from labreduce.readers.workbook import read_workbook
 
 SRC = RAW / "impact" / "impact_F-CLC_washed.xlsx"

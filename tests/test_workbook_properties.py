@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from labreduce.core.errors import InputError
-from labreduce.kinds.impact.kind import SCHEMA, reduce
+from labreduce.kinds.impact import SCHEMA, reduce
 from labreduce.readers.workbook import read_workbook
 from test_impact_bad_input import BASE_RUNS, make_book
 

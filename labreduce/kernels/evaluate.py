@@ -19,6 +19,10 @@ from scipy.special import gammaln
 
 from labreduce.core.errors import InputError
 from labreduce.kernels.types import canonical_input
+from labreduce.physics.cyclone import cyclone_extent as cyclone_extent_of
+from labreduce.physics.cyclone import lumped_group
+from labreduce.physics.cyclone import transition_velocity as cyclone_transition_velocity
+from labreduce.physics.impact import chipping_extent, transition_velocity
 
 
 class KernelValidityWarning(UserWarning):
@@ -60,18 +64,16 @@ def single_particle_extent(p: Mapping[str, float], d_p, v_p, rho_p, theta=math.p
     R : float or array
         Extent of breakage [-].
     """
-    R = p["alpha_H_Kc2"] * rho_p * _arr(d_p) * _arr(v_p) ** 2 * np.sin(_arr(theta)) - p["b_sp"]
-    return _out(np.maximum(R, 0.0) if clip else R)
+    return _out(chipping_extent(p["alpha_H_Kc2"], p["b_sp"], rho_p, d_p, v_p, _arr(theta), clip=clip))
 
 
 def single_particle_v0(p: Mapping[str, float], d_p, rho_p, theta=math.pi / 2):
     """Transition velocity v_p0 = sqrt(b_sp / ((αH/K_c²) ρ_p d_p sin θ)) [m/s] (Eq 3-14; inclined, Eq 4-46).
 
     NaN where b_sp <= 0 (breakage at zero velocity, e.g. dust on non-washed material: undefined)."""
-    b = p["b_sp"]
-    if b <= 0:
+    if p["b_sp"] <= 0:
         return _out(np.full(np.shape(_arr(d_p)), np.nan))
-    return _out(np.sqrt(b / (p["alpha_H_Kc2"] * rho_p * _arr(d_p) * np.sin(_arr(theta)))))
+    return _out(transition_velocity(p["alpha_H_Kc2"], p["b_sp"], rho_p, d_p, _arr(theta)))
 
 
 # ------------------------------------------------------------------------------------------------------- jet
@@ -141,8 +143,7 @@ def bubbling_bed_rate(p: Mapping[str, float], u_sup, u_mf, clip: bool = True):
 
 def cyclone_group(p: Mapping[str, float], u_cyc_in, d_p, mu):
     """Cyclone group (αH/K_c²) u^exp_u d_p^exp_d μ^exp_mu (thesis: u³/(d_p μ^0.2), Eq 4-3)."""
-    return _out(p["alpha_H_Kc2"] * _arr(u_cyc_in) ** p["exp_u"] * _arr(d_p) ** p["exp_d"]
-                * _arr(mu) ** p["exp_mu"])
+    return _out(lumped_group(u_cyc_in, d_p, mu, p["alpha_H_Kc2"], _cyclone_exponents(p)))
 
 
 def cyclone_extent(p: Mapping[str, float], u_cyc_in, d_p, mu, clip: bool = True):
@@ -162,8 +163,8 @@ def cyclone_extent(p: Mapping[str, float], u_cyc_in, d_p, mu, clip: bool = True)
     clip : bool
         Zero at or below u_cyc0 instead of a negative extent.
     """
-    R = p["c_cyc"] * np.asarray(cyclone_group(p, u_cyc_in, d_p, mu)) - p["b_cyc"]
-    return _out(np.maximum(R, 0.0) if clip else R)
+    return _out(cyclone_extent_of(u_cyc_in, d_p, mu, p["alpha_H_Kc2"], p["c_cyc"], p["b_cyc"],
+                                  _cyclone_exponents(p), clip=clip))
 
 
 def cyclone_u0(p: Mapping[str, float], d_p, mu):
@@ -173,8 +174,13 @@ def cyclone_u0(p: Mapping[str, float], d_p, mu):
     """
     if p["b_cyc"] <= 0:
         return _out(np.zeros(np.broadcast(_arr(d_p), _arr(mu)).shape))
-    base = p["b_cyc"] / (p["c_cyc"] * p["alpha_H_Kc2"] * _arr(d_p) ** p["exp_d"] * _arr(mu) ** p["exp_mu"])
-    return _out(base ** (1.0 / p["exp_u"]))
+    return _out(cyclone_transition_velocity(d_p, mu, p["alpha_H_Kc2"], p["c_cyc"], p["b_cyc"],
+                                            _cyclone_exponents(p)))
+
+
+def _cyclone_exponents(p: Mapping[str, float]) -> dict:
+    """The kernel's indices of the lumped group, keyed as :func:`labreduce.physics.cyclone.lumped_group` wants."""
+    return {"u": p["exp_u"], "d": p["exp_d"], "mu": p["exp_mu"]}
 
 
 # ------------------------------------------------------------------------------------------------ debris PSD

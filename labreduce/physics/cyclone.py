@@ -73,8 +73,12 @@ def inlet_pipe_particle_velocity(u_gas, d_p_um, L, L_max=L_MAX_M):
     return float(v) if np.ndim(v) == 0 else v
 
 
-def lumped_group(u_gas, d_p, mu, breakability):
-    """Cyclone lumped attrition group X = (αH/K_c²) u³ / (d_p μ^0.2) of Fig 4-13 [m²/(kg s)].
+#: Exponents of the lumped group of Fig 4-13 / Eq 4-3: u³, d_p⁻¹, μ^−0.2 (the rounded Table 4-2 indices).
+LUMP_EXPONENTS = {"u": 3.0, "d": -1.0, "mu": -0.2}
+
+
+def lumped_group(u_gas, d_p, mu, breakability, exponents=None):
+    """Cyclone lumped attrition group X = (αH/K_c²) u³ / (d_p μ^0.2) of Fig 4-13 [m²/(kg s)] (Eq 4-3).
 
     Parameters
     ----------
@@ -86,38 +90,48 @@ def lumped_group(u_gas, d_p, mu, breakability):
         Solids loading [kg solids / kg gas] (Eq 4-2).
     breakability : float
         Single-particle breakability index αH/K_c² [m²/J] (Table 3-3: 2.69e-5 for washed F-CLC).
+    exponents : dict, optional
+        ``{"u": e_u, "d": e_d, "mu": e_μ}`` for X = αH/K_c² u^e_u d_p^e_d μ^e_μ (a kernel with other fitted
+        indices); None: Eq 4-3's u³ / (d_p μ^0.2), written as the thesis writes it.
     """
-    return (breakability * np.asarray(u_gas, float) ** 3
-            / (np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2))
+    if exponents is None:
+        return (breakability * np.asarray(u_gas, float) ** 3
+                / (np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2))
+    return (breakability * np.asarray(u_gas, float) ** exponents["u"] * np.asarray(d_p, float) ** exponents["d"]
+            * np.asarray(mu, float) ** exponents["mu"])
 
 
-def cyclone_extent(u_gas, d_p, mu, breakability, c_cyc, b_cyc=0.0):
-    """Extent of attrition per cyclone pass, R = c_cyc X − b_cyc, zero at or below u_cyc,0 (Eqs 4-3, 4-4).
+def cyclone_extent(u_gas, d_p, mu, breakability, c_cyc, b_cyc=0.0, exponents=None, clip: bool = True):
+    """Extent of attrition per cyclone pass, R = c_cyc X − b_cyc, zero at or below u_cyc,0 (Eqs 4-3, 4-4, 6-69).
 
     Parameters
     ----------
-    u_gas, d_p, mu, breakability
+    u_gas, d_p, mu, breakability, exponents
         As in :func:`lumped_group` (SI; d_p in m).
     c_cyc : float
         Cyclone attrition index, slope of the line [kg s/m²] (Table 6-4: 1.67e-6).
     b_cyc : float
         Constant term of the line, dimensionless (Table 6-4: 4.95e-5, printed "s⁻¹"). Eq 4-3 as printed omits
         it (b_cyc = 0); the fitted line of Fig 4-13 has it. See ``docs/decisions.md``.
+    clip : bool
+        Zero below the transition velocity instead of a negative extent.
 
     Returns
     -------
     ndarray or float
-        R [-], clipped at zero below the transition velocity.
+        R [-].
     """
-    r = c_cyc * lumped_group(u_gas, d_p, mu, breakability) - b_cyc
-    r = np.maximum(r, 0.0)
+    r = c_cyc * np.asarray(lumped_group(u_gas, d_p, mu, breakability, exponents)) - b_cyc
+    if clip:
+        r = np.maximum(r, 0.0)
     return float(r) if np.ndim(r) == 0 else r
 
 
-def transition_velocity(d_p, mu, breakability, c_cyc, b_cyc):
+def transition_velocity(d_p, mu, breakability, c_cyc, b_cyc, exponents=None):
     """Cyclone transition velocity u_cyc,0 where the line R = c_cyc X − b_cyc crosses zero (Eq 4-4).
 
-    u_cyc,0 = (b_cyc d_p μ^0.2 / (αH/K_c² c_cyc))^(+1/3)
+    u_cyc,0 = (b_cyc d_p μ^0.2 / (αH/K_c² c_cyc))^(+1/3);  with other indices
+    u_cyc,0 = (b_cyc / (c_cyc αH/K_c² d_p^e_d μ^e_μ))^(1/e_u)
 
     The thesis prints the exponent as −1/3; only +1/3 is the zero of the fitted line (and gives ≈ 6.4 m/s for
     355-400 µm at μ = 0.1, consistent with attrition vanishing near 12 m/s). See ``docs/decisions.md``.
@@ -128,15 +142,22 @@ def transition_velocity(d_p, mu, breakability, c_cyc, b_cyc):
         Particle size [m].
     mu : array_like
         Solids loading [-].
-    breakability, c_cyc, b_cyc : float
+    breakability, c_cyc, b_cyc, exponents : float
         As in :func:`cyclone_extent`.
 
     Returns
     -------
     ndarray or float
-        u_cyc,0 [m/s]; NaN where b_cyc/c_cyc ≤ 0 (a line through or above the origin has no threshold).
+        u_cyc,0 [m/s]; NaN where b_cyc/c_cyc ≤ 0 (a line through or above the origin has no threshold; the
+        kernel evaluation reports 0 there, attrition at any velocity).
     """
-    arg = b_cyc * np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2 / (breakability * c_cyc)
-    with np.errstate(invalid="ignore"):
-        u0 = np.where(arg > 0, np.cbrt(np.where(arg > 0, arg, 1.0)), np.nan)
+    if exponents is None:
+        arg = b_cyc * np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2 / (breakability * c_cyc)
+        with np.errstate(invalid="ignore"):
+            u0 = np.where(arg > 0, np.cbrt(np.where(arg > 0, arg, 1.0)), np.nan)
+    else:
+        base = b_cyc / (c_cyc * breakability * np.asarray(d_p, float) ** exponents["d"]
+                        * np.asarray(mu, float) ** exponents["mu"])
+        with np.errstate(invalid="ignore"):
+            u0 = np.where(base > 0, np.where(base > 0, base, 1.0) ** (1.0 / exponents["u"]), np.nan)
     return float(u0) if np.ndim(u0) == 0 else u0

@@ -34,6 +34,7 @@ import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.readers import dem as P
+from labreduce.physics.impact import transition_velocity as impact_transition_velocity
 
 #: Washed F-CLC constants used by the thesis's CFD-DEM post-processing.
 THESIS_MATERIAL = {
@@ -65,9 +66,7 @@ def transition_velocity(d_p, theta, rho_p, breakability, b_sp):
 
     ``theta`` in rad; infinite for θ = 0 (a grazing contact never chips). SI inputs.
     """
-    s = np.sin(np.asarray(theta, float))
-    with np.errstate(divide="ignore"):
-        return np.sqrt(b_sp / (breakability * rho_p * np.asarray(d_p, float) * s))
+    return impact_transition_velocity(breakability, b_sp, rho_p, d_p, np.asarray(theta, float))
 
 
 def chipping_extent(v_sq, theta, d_p, rho_p, breakability, b_sp=0.0):
