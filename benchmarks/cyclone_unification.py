@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Which estimator should fit the cyclone unification line R = c_cyc X − b_cyc (Eq 4-3, Fig 4-13)?
 
-Synthetic campaigns of the Table 4-1 matrix (``labreduce.kinds.cyclone.kind.synthetic_campaign``, the generator of
+Synthetic campaigns of the Table 4-1 matrix (``synthetic_campaign`` of ``scripts/generate_cyclone.py``, the generator of
 raw_data/cyclone/: c_cyc = 1.67e-6 kg s/m², 6 % log-normal scatter per test, 8 % per pass about a linear decline,
 masses rounded to 1e-4 g, the 12 m/s tests at the balance resolution) are drawn with b_cyc = 0, the generating
 4.95e-5 (Table 6-4) and twice it, a few hundred times each, and reduced to the per-test means R_mean and their SEs
@@ -43,10 +43,10 @@ ESTIMATORS = (("ols", "nonrobust"), ("ols", "HC3"), ("passes", "nonrobust"), ("p
 
 def campaign_means(seed: int, b_cyc: float) -> pd.DataFrame:
     """Per-test R_mean, R_mean_se, u, μ, d_p of one synthetic campaign, as the reduction computes them."""
-    from labreduce.kinds.cyclone.kind import synthetic_campaign
+    from labreduce.cli.bench import load_generator
     from labreduce.kinds.cyclone.reduction import pass_extents, summarise_conditions
 
-    camp = synthetic_campaign(seed=seed, b_cyc=b_cyc)
+    camp = load_generator("cyclone").synthetic_campaign(seed=seed, b_cyc=b_cyc)
     parts = []
     for sheets in camp["workbooks"].values():
         p = sheets["passes"].copy()

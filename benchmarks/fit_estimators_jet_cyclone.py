@@ -66,8 +66,10 @@ def jet_truth(b: float) -> np.ndarray:
 
 
 def cyclone_design():
-    from labreduce.kinds.cyclone.kind import TABLE_4_1
+    from labreduce.cli.bench import load_generator
     from labreduce.physics.breakage import representative_size
+
+    TABLE_4_1 = load_generator("cyclone").TABLE_4_1
 
     rows = []
     lo, hi = TABLE_4_1["velocity_loading"]["cut"]
@@ -141,14 +143,15 @@ def main(argv=None):
     ap, a = script_arguments(argv, __doc__, 300, 60, "campaigns per scenario", ROOT / "benchmarks" / "results",
                              "CSV and chart")
     reps = a.repeats
-    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.bench import load_generator, out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
 
     say = say_for(a.json)
     out = out_dir(ap, a.out)
     from labreduce.fits.modelselect import compare_threshold
-    from labreduce.kinds.cyclone.reduction import THESIS_EXPONENTS
-    from labreduce.kinds.cyclone.kind import model_mean_R
+    from labreduce.physics.cyclone import THESIS_EXPONENTS
+
+    model_mean_R = load_generator("cyclone").model_mean_R
 
     rng = np.random.default_rng(SEED)
     rows, kept = [], {}

@@ -1,7 +1,7 @@
 """Shared helpers of the cyclone tests: the reduction's own per-test means of an in-memory synthetic campaign.
 
 Many-seed tests cannot afford to write and read a campaign per seed (~0.1 s each), so they start from
-:func:`labreduce.kinds.cyclone.kind.synthetic_campaign`'s sheets and run the reduction's own functions from the
+:func:`synthetic_campaign`'s (``scripts/generate_cyclone.py``) sheets and run the reduction's own functions from the
 passes on: :func:`~labreduce.kinds.cyclone.reduction.pass_extents` (debris at the balance resolution excluded),
 :func:`~labreduce.kinds.cyclone.reduction.summarise_conditions` (R_mean and its SE, ``mean_extent_se`` about each test's
 trend, parallel lines after a wall cleaning), the reduction's resolution floor of a mean, and
@@ -17,10 +17,15 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from labreduce.kinds.cyclone.kind import DEFAULT_SETTINGS, _mean_extent_resolution
+from labreduce.cli.bench import load_generator
 from labreduce.fits.modelselect import SelectionPolicy
-from labreduce.kinds.cyclone.reduction import (fit_across_conditions, pass_extents, summarise_conditions,
-                                          unification_errors)
+from labreduce.kinds.cyclone.reduction import (DEFAULT_SETTINGS, fit_across_conditions, mean_extent_resolution,
+                                               pass_extents, summarise_conditions, unification_errors)
+
+#: The example-data generator of raw_data/cyclone/ (scripts/generate_cyclone.py), the tests' synthetic campaigns.
+GENERATOR = load_generator("cyclone")
+synthetic_campaign = GENERATOR.synthetic_campaign
+write_synthetic_campaign = GENERATOR.write_synthetic_campaign
 
 ALPHA_H = DEFAULT_SETTINGS["breakability_m2_J"]
 RESOLUTION_G = DEFAULT_SETTINGS["balance_resolution_g"]
@@ -48,7 +53,7 @@ def campaign_summary(camp, min_passes: int = DEFAULT_SETTINGS["min_passes"]):
     conds = truth[["test_id", "d_um", "gas_velocity_m_s", "solids_loading"]]
     summary, _ = summarise_conditions(passes, conds, min_passes)
     summary = summary.merge(truth.drop(columns=["d_um", "gas_velocity_m_s", "solids_loading"]), on="test_id")
-    return summary, _mean_extent_resolution(passes, summary, RESOLUTION_G)
+    return summary, mean_extent_resolution(passes, summary, RESOLUTION_G)
 
 
 def campaign_means(camp) -> SimpleNamespace:

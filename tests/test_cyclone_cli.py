@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from labreduce.cli.main import main
-from labreduce.kinds.cyclone.kind import TABLE_6_4_GEOMETRY, synthetic_campaign, write_synthetic_campaign
+from cyclone_helpers import synthetic_campaign, write_synthetic_campaign
+from labreduce.kinds.cyclone.reduction import TABLE_6_4_GEOMETRY
 from labreduce.readers.workbook import write_workbook
 
 

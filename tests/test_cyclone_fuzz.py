@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from labreduce.cli.main import main
-from labreduce.kinds.cyclone.kind import write_synthetic_campaign
+from cyclone_helpers import write_synthetic_campaign
 
 VALUES = st.one_of(st.just(""), st.just("abc"), st.just("-0.5"), st.just("1e30"), st.just("0"), st.just("nan"),
                    st.just("15,0"), st.floats(-1e3, 1e3, allow_nan=False).map(lambda v: f"{v:.6g}"),

@@ -10,12 +10,12 @@ import pytest
 from scipy import stats
 
 from labreduce.core.errors import InputError
-from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign, write_synthetic_campaign
+from labreduce.kinds.cyclone import reduce
 from labreduce.fits.modelselect import SelectionPolicy
 from labreduce.physics.cyclone import lumped_group
 from labreduce.kinds.cyclone.reduction import select_unification, unification_fit
 
-from cyclone_helpers import default_unification
+from cyclone_helpers import default_unification, synthetic_campaign, write_synthetic_campaign
 
 C_CYC = 1.67e-6
 ALPHA_H = 2.69e-5
@@ -70,7 +70,7 @@ def _kernel(res):
 def _section_text(res, full: bool = False) -> str:
     """Text of the report section "Unification line and cyclone kernel": its blocks before the figure
     (``kernel_section_blocks``, what report_sections puts there), or with ``full`` the section of report_sections."""
-    from labreduce.kinds.cyclone.kind import kernel_section_blocks
+    from labreduce.kinds.cyclone.report import kernel_section_blocks
 
     blocks = (next(s for s in res.report_sections() if s.title == "Unification line and cyclone kernel").blocks
               if full else kernel_section_blocks(res))
@@ -294,7 +294,7 @@ def test_selection_alpha_gets_the_message_of_the_other_kinds(one_origin, tmp_pat
 def test_a_fit_no_selection_looked_at_says_so(one_origin):
     import dataclasses
 
-    from labreduce.kinds.cyclone.kind import kernel_section_blocks
+    from labreduce.kinds.cyclone.report import kernel_section_blocks
 
     _, res = one_origin
     c = res.conditions[res.conditions["in_fits"]]

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from labreduce.physics.cyclone import lumped_group, transition_velocity
-from labreduce.kinds.cyclone.reduction import (_levels, chaining_differences, cumulative_extent, gas_density,
+from labreduce.fits.powerlaw import set_point_levels
+from labreduce.kinds.cyclone.reduction import (chaining_differences, cumulative_extent, gas_density,
                                           inlet_velocity, joint_power_law, one_variable_index, pass_extents,
                                           pass_trend, solids_loading, unification_fit)
 
@@ -50,7 +51,7 @@ def test_flow_conditions_against_spec_numbers():
 
 
 def test_levels_group_set_points():
-    lab = _levels([20.0, 19.9, 24.0, 16.0, 20.2, 23.8])
+    lab = set_point_levels([20.0, 19.9, 24.0, 16.0, 20.2, 23.8])
     assert lab[0] == lab[1] == lab[4]
     assert lab[2] == lab[5]
     assert len(set(lab)) == 3

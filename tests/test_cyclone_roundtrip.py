@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign, write_synthetic_campaign
+from labreduce.kinds.cyclone import reduce
 from labreduce.kinds.cyclone.reduction import joint_power_law, one_variable_index, unification_fit
 
-from cyclone_helpers import campaign_means
+from cyclone_helpers import campaign_means, synthetic_campaign, write_synthetic_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 C_CYC, B_CYC = 1.67e-6, 4.95e-5

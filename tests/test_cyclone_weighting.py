@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from labreduce.core.errors import InputError
-from labreduce.kinds.cyclone.kind import reduce, synthetic_campaign
+from labreduce.kinds.cyclone import reduce
 from labreduce.fits.linear import fit_line
 from labreduce.fits.modelselect import SelectionPolicy
 from labreduce.physics.cyclone import lumped_group
 from labreduce.kinds.cyclone.reduction import (mean_extent_se, pass_trend, select_unification, unification_fit,
                                           unification_line)
 
-from cyclone_helpers import campaign_means
+from cyclone_helpers import campaign_means, synthetic_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "raw_data" / "cyclone"

@@ -71,6 +71,22 @@ def _check(y, xs: dict, what: str):
     return y, arrs
 
 
+def set_point_levels(values, rtol: float = 0.03) -> np.ndarray:
+    """Integer level labels of nearly equal values (a set point read off instruments): sorted, a new level starts
+    where a value exceeds the first value of the current level by more than ``rtol`` of it. The fixed levels of a
+    one-variable power-law design (thesis Table 4-2 method)."""
+    v = np.asarray(values, float)
+    order = np.argsort(v)
+    labels = np.empty(len(v), int)
+    lab, ref = -1, None
+    for i in order:
+        if ref is None or abs(v[i] - ref) > rtol * abs(ref):
+            lab += 1
+            ref = v[i]
+        labels[i] = lab
+    return labels
+
+
 def check_identifiable(xs: dict, what: str = "power-law fit") -> None:
     """Refuse explanatory variables whose exponents a power law cannot identify: non-positive values (no
     logarithm), a variable taking one value only, or variables collinear on log axes (varied together)."""

@@ -76,6 +76,9 @@ def inlet_pipe_particle_velocity(u_gas, d_p_um, L, L_max=L_MAX_M):
 #: Exponents of the lumped group of Fig 4-13 / Eq 4-3: u³, d_p⁻¹, μ^−0.2 (the rounded Table 4-2 indices).
 LUMP_EXPONENTS = {"u": 3.0, "d": -1.0, "mu": -0.2}
 
+#: Table 4-2 (this work, washed F-CLC): one-variable power indices of the mean extent per pass.
+THESIS_EXPONENTS = {"u": 2.75, "mu": -0.21, "d": -0.87}
+
 
 def lumped_group(u_gas, d_p, mu, breakability, exponents=None):
     """Cyclone lumped attrition group X = (αH/K_c²) u³ / (d_p μ^0.2) of Fig 4-13 [m²/(kg s)] (Eq 4-3).

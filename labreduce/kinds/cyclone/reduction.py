@@ -1,42 +1,51 @@
-"""Cyclone multi-pass attrition tests (thesis Chapter 4): per-pass extents, trends over passes, power indices and
-the unification line that gives the cyclone kernel (Eqs 4-2 to 4-4).
+"""Cyclone multi-pass attrition tests (thesis Chapter 4), pure reductions on checked DataFrames: per-pass extents,
+trends over passes, power indices and the unification line that gives the cyclone kernel (Eqs 4-2 to 4-4).
 
-Pure functions on plain SI floats / DataFrames, and :class:`CycloneResult`. Reading workbooks, validation with
-file/sheet/row/column, figures and the report live in :mod:`labreduce.kinds.cyclone.kind`.
+Plain SI floats / DataFrames in and out. Reading the workbooks is :mod:`labreduce.kinds.cyclone.schema`, the
+result with its tables, figures and report :mod:`labreduce.kinds.cyclone.result`; the correlations are those of
+:mod:`labreduce.physics.cyclone`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.fits.linear import LineFit, fgls_relative_scatter, fit_line
-from labreduce.fits.powerlaw import PowerLawFit, fit_power_law_loglinear
-from labreduce.fits.modelselect import NestedComparison, SelectionPolicy, select_line_through_origin
-from labreduce.physics.cyclone import lumped_group, transition_velocity
+from labreduce.fits.modelselect import (SELECTION_DEFAULTS, SelectionPolicy, select_line_through_origin,
+                                        selection_policy)
+from labreduce.fits.powerlaw import PowerLawFit, fit_power_law_loglinear, set_point_levels
+from labreduce.kinds.cyclone.result import (FIT_ERRORS, FIT_WEIGHTINGS, CycloneResult,  # noqa: F401
+                                            CycloneUnificationFit, unification_errors)
 from labreduce.physics.breakage import extent_of_breakage
-from labreduce.core.result import ReductionResult
+from labreduce.physics.cyclone import LUMP_EXPONENTS, THESIS_EXPONENTS, lumped_group  # noqa: F401
 
 #: Molar mass of dry air [kg/mol] and the gas constant [J/(mol K)], for the gas density of Eq 4-2.
 M_AIR = 0.0289647
 R_GAS = 8.314462618
 
-#: Exponents of the lumped group of Fig 4-13 / Eq 4-3: u³, d_p⁻¹, μ^−0.2 (the rounded Table 4-2 indices).
-LUMP_EXPONENTS = {"u": 3.0, "d": -1.0, "mu": -0.2}
+#: Cyclone geometry of thesis Table 6-4 ("Cyclone (Figure 4-4)"), metres. The inlet pipe is 0.33 m in the Ch.4
+#: text and 0.35 m in Table 6-4; the template keeps the table's value.
+TABLE_6_4_GEOMETRY = {"a_cyc_m": 0.02, "b_cyc_m": 0.01, "d_cyc_m": 0.04, "d_rec_m": 0.01, "d_VF_m": 0.02,
+                      "h_body_m": 0.08, "h_VF_m": 0.03, "h_tot_m": 0.16, "L_inlet_m": 0.35}
 
-#: Estimators of the unification line (setting ``fit_weighting``): the thesis's OLS; WLS with the variance of each
-#: test's mean over its passes; FGLS for a relative scatter of R (as the impact breakability line).
-FIT_WEIGHTINGS = ("ols", "passes", "relative")
-#: Standard errors of the unification line (setting ``fit_errors``); "auto": the estimator's own (see
-#: :func:`unification_errors`).
-FIT_ERRORS = ("auto", "nonrobust", "HC3")
-
-#: Table 4-2 (this work, washed F-CLC): one-variable power indices.
-THESIS_EXPONENTS = {"u": 2.75, "mu": -0.21, "d": -0.87}
-
+DEFAULT_SETTINGS = {
+    "balance_resolution_g": 1e-4,  # thesis §4.2.3
+    "chain_tolerance_g": None,  # feed of pass n above mother of pass n-1 by more than this: an error (None: 10
+    # balance resolution steps, 1e-3 g for the thesis's balance)
+    "breakability_m2_J": 2.69e-5,  # αH/K_c² of washed F-CLC, Table 3-3
+    "representative_size": "arithmetic",  # Table 4-1: "arithmetic mean of above"
+    "power_law_method": "joint",  # which exponents `power_law` reports: joint | one_variable
+    "min_passes": 3,  # passes left after exclusions for a test to enter the fits
+    "velocity_rtol": 0.05,  # given and computed velocity / loading may differ by this before a warning
+    "fit_weighting": "passes",  # estimator of the unification line: passes (WLS on the SE of each mean, see
+    # benchmarks/cyclone_unification.py) | ols (the thesis) | relative (FGLS)
+    "fit_errors": "auto",  # its errors: auto (textbook for ols and passes, HC3 for relative) | nonrobust | HC3
+    **SELECTION_DEFAULTS,  # issue 8: the unification line through the origin unless the data reject it
+}
 
 # ------------------------------------------------------------------------------------------- flow conditions
 
@@ -128,7 +137,7 @@ def pass_trend(pass_no, R, segment=None) -> LineFit | SegmentedTrend | None:
     """Straight line of R against pass number (thesis §4.2.4.1: "R seems to linearly decrease"); with
     ``segment`` (wall-cleaning segments), parallel lines with one intercept per segment. None below three passes.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy optional dependencies: loaded when a fit is made
     from scipy import stats
 
     x = np.asarray(pass_no, float)
@@ -173,19 +182,6 @@ def mean_extent_se(pass_no, R, trend=None) -> float:
         return float(np.std(y, ddof=1) / np.sqrt(n)) if n >= 2 else float("nan")
     return float(np.sqrt(np.sum(resid ** 2) / dof / n))
 
-
-def _levels(values, rtol=0.03) -> np.ndarray:
-    """Group nearly equal values (a set point read off instruments) into integer level labels."""
-    v = np.asarray(values, float)
-    order = np.argsort(v)
-    labels = np.empty(len(v), int)
-    lab, ref = -1, None
-    for i in order:
-        if ref is None or abs(v[i] - ref) > rtol * abs(ref):
-            lab += 1
-            ref = v[i]
-        labels[i] = lab
-    return labels
 
 
 @dataclass
@@ -232,20 +228,20 @@ def one_variable_index(R, variables: dict, name: str, min_points: int = 3) -> On
     OneVariableIndex or None
         None when no level has enough points.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy optional dependencies: loaded when a fit is made
     from scipy import stats
 
     R = np.asarray(R, float)
     x = np.asarray(variables[name], float)
     others = [k for k in variables if k != name]
-    keys = np.column_stack([_levels(variables[k]) for k in others]) if others else np.zeros((len(R), 1), int)
+    keys = np.column_stack([set_point_levels(variables[k]) for k in others]) if others else np.zeros((len(R), 1), int)
     groups: dict[tuple, list[int]] = {}
     for i, k in enumerate(map(tuple, keys)):
         groups.setdefault(k, []).append(i)
     per_level, used = [], []
     for k, idx in sorted(groups.items()):
         idx = np.array(idx)
-        if len(np.unique(_levels(x[idx]))) < min_points or np.any(R[idx] <= 0):
+        if len(np.unique(set_point_levels(x[idx]))) < min_points or np.any(R[idx] <= 0):
             continue
         fit = fit_power_law_loglinear(R[idx], {name: x[idx]}, what=f"index of R on {name}")
         fixed = {o: float(np.mean(np.asarray(variables[o], float)[idx])) for o in others}
@@ -280,173 +276,16 @@ def joint_power_law(R, u, mu, d) -> PowerLawFit:
     return fit_power_law_loglinear(R, {"u": u, "mu": mu, "d": d}, what="joint power law of mean R")
 
 
-@dataclass
-class UnificationFit:
-    """The straight line R = c_cyc X − b_cyc of Fig 4-13, X = αH/K_c² u^3 d_p^−1 μ^−0.2 [m²/(kg s)].
-
-    ``c_cyc`` [kg s/m²] is the slope, ``b_cyc`` [-] the magnitude of the negative intercept (Table 6-4 prints its
-    unit as s⁻¹; see docs/decisions.md). ``line`` is the underlying :class:`~labreduce.fits.linear.LineFit`.
-
-    When the model selection (issue 8) dropped the intercept, the line runs through the origin (``b_cyc = 0``,
-    ``line.through_origin``), ``full`` holds the line with intercept it was compared with, and ``selection`` the
-    :class:`~labreduce.fits.modelselect.NestedComparison`; ``policy`` is the ``model_selection`` mode.
-
-    ``weighting`` and ``cov_type`` name the estimator and its errors (settings ``fit_weighting``, ``fit_errors``;
-    :func:`unification_line`), :attr:`method` says it in words; the intercept test used the same weights and errors.
-    ``policy`` is None (and ``selection`` None) for a fit no selection has looked at, e.g. straight from
-    :func:`unification_fit`.
-    """
-
-    c_cyc: float
-    b_cyc: float
-    c_cyc_se: float
-    b_cyc_se: float
-    c_cyc_ci: tuple[float, float]
-    b_cyc_ci: tuple[float, float]
-    covariance: np.ndarray  # order (c_cyc, b_cyc); the b_cyc row and column are 0 for a line through the origin
-    breakability: float
-    exponents: dict
-    line: LineFit
-    full: "UnificationFit | None" = None  # the line with intercept, when this one is the simpler one kept
-    selection: NestedComparison | None = None
-    policy: str | None = None  # the model_selection mode that chose this line; None: not selected (a bare fit)
-    weighting: str = "ols"  # setting fit_weighting: ols | passes | relative
-    cov_type: str = "nonrobust"  # the errors of the line and of the intercept test (HC3: robust Wald F)
-
-    @property
-    def method(self) -> str:
-        """The estimator that fitted the line, in words (e.g. "OLS", "FGLS, var(R) = s0² + c²·R̂² ..., HC3 errors")."""
-        return self.line.method
-
-    @property
-    def through_origin(self) -> bool:
-        """True when b_cyc is fixed at 0 (the line through the origin of the model selection)."""
-        return self.line.through_origin
-
-    @property
-    def unification_full(self) -> "UnificationFit":
-        """The line with intercept (the thesis's form): ``full`` when the selection dropped b_cyc, else self."""
-        return self.full if self.full is not None else self
-
-    @property
-    def has_transition(self) -> bool:
-        """A transition velocity exists only for a fitted positive b_cyc with a positive slope (Eq 4-4)."""
-        return not self.through_origin and self.b_cyc > 0 and self.c_cyc > 0
-
-    @property
-    def fitted_names(self) -> list[str]:
-        """The fitted parameters, in the order of :attr:`fitted_covariance` (b_cyc only when fitted)."""
-        return ["c_cyc"] if self.through_origin else ["c_cyc", "b_cyc"]
-
-    @property
-    def fitted_covariance(self) -> np.ndarray:
-        """Covariance of the fitted parameters only (1×1 for a line through the origin)."""
-        return self.covariance[:1, :1].copy() if self.through_origin else self.covariance
-
-    def selection_dict(self) -> dict | None:
-        """The comparison of the line with the line through the origin, with the model used and the policy."""
-        if self.selection is None:
-            return None
-        return self.selection.record(self.through_origin, self.policy)
-
-    def u0(self, d_p, mu):
-        """Transition velocity u_cyc,0 (Eq 4-4 with exponent +1/3) [m/s]; d_p in m.
-
-        A line through the origin crosses R = 0 at X = 0: u_cyc,0 = 0, attrition at any velocity (the convention
-        of :func:`labreduce.kernels.evaluate.cyclone_u0`); reports say "no transition velocity" instead.
-        """
-        if self.through_origin:
-            z = np.zeros(np.broadcast(np.asarray(d_p, float), np.asarray(mu, float)).shape)
-            return float(z) if z.ndim == 0 else z
-        return transition_velocity(d_p, mu, self.breakability, self.c_cyc, self.b_cyc)
-
-    def u0_interval(self, d_p, mu, level: float = 0.95) -> tuple[float, float]:
-        """Confidence interval of u_cyc,0 from Fieller's theorem for the ratio X_0 = b_cyc / c_cyc (the abscissa
-        intercept of the line), mapped through u_cyc,0³ = X_0 d_p μ^0.2 / (αH/K_c²).
-
-        A lower bound of 0 means the data do not exclude a line through the origin (b_cyc ≤ 0); an upper bound
-        of inf means the slope is not significantly positive. Fieller (1954) J. R. Stat. Soc. B 16, 175-185.
-        """
-        from scipy import stats
-
-        t2 = stats.t.ppf(0.5 + level / 2, max(self.line.dof, 1)) ** 2
-        c, b = self.c_cyc, self.b_cyc
-        vc, vb, cbc = self.covariance[0, 0], self.covariance[1, 1], self.covariance[0, 1]
-        A = c * c - t2 * vc
-        B = b * c - t2 * cbc
-        C = b * b - t2 * vb
-        scale = np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2 / self.breakability
-        if A <= 0:
-            return 0.0, float("inf")
-        disc = max(B * B - A * C, 0.0)
-        lo, hi = (B - np.sqrt(disc)) / A, (B + np.sqrt(disc)) / A
-        return (float(np.cbrt(max(lo, 0.0) * scale)), float(np.cbrt(max(hi, 0.0) * scale)))
-
-    def report(self) -> str:
-        if self.through_origin:
-            head = [
-                "[[Cyclone unification line R = c_cyc X (through the origin: b_cyc = 0, no transition velocity)]]",
-                f"    {self.method}; n = {self.line.n}, R² = {self.line.r2:.4f}",
-                f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
-                f"{self.c_cyc_ci[1]:.4g})",
-                f"    b_cyc = 0 (model selection: {self.selection.reason if self.selection else 'fixed'})"]
-        else:
-            head = [
-                "[[Cyclone unification line R = c_cyc X - b_cyc]]",
-                f"    {self.method}; n = {self.line.n}, R² = {self.line.r2:.4f}",
-                f"    c_cyc = {self.c_cyc:.4g} ± {self.c_cyc_se:.2g} kg s/m²  (95 %: {self.c_cyc_ci[0]:.4g} .. "
-                f"{self.c_cyc_ci[1]:.4g})",
-                f"    b_cyc = {self.b_cyc:.4g} ± {self.b_cyc_se:.2g}  (95 %: {self.b_cyc_ci[0]:.4g} .. "
-                f"{self.b_cyc_ci[1]:.4g})"]
-        if self.selection is not None:
-            head.append(self.selection.report())
-            head.append(f"    the kernel uses: {self.selection_dict()['used']} (policy model_selection="
-                        f"{self.policy})")
-        if self.full is not None:
-            f = self.full
-            head.append(f"    full model (model_selection=full): c_cyc = {f.c_cyc:.4g} ± {f.c_cyc_se:.2g}, "
-                        f"b_cyc = {f.b_cyc:.4g} ± {f.b_cyc_se:.2g} (95 %: {f.b_cyc_ci[0]:.4g} .. "
-                        f"{f.b_cyc_ci[1]:.4g})")
-        return "\n".join(head)
-
-
-def lumped_abscissa(u, d_p, mu, breakability, exponents=LUMP_EXPONENTS):
-    """The abscissa of Fig 4-13, X = αH/K_c² u^e_u d_p^e_d μ^e_μ [m²/(kg s) for the Eq 4-3 exponents]; SI, d_p in m."""
-    e = dict(exponents)
-    if e == LUMP_EXPONENTS:
-        return lumped_group(u, d_p, mu, breakability)
-    return (breakability * np.asarray(u, float) ** e["u"] * np.asarray(d_p, float) ** e["d"]
-            * np.asarray(mu, float) ** e["mu"])
-
-
-def _unification_from_line(line: LineFit, breakability: float, exponents: dict) -> UnificationFit:
+def _unification_from_line(line: LineFit, breakability: float, exponents: dict) -> CycloneUnificationFit:
     """c_cyc = slope, b_cyc = −intercept, covariance reordered to (c_cyc, b_cyc) with the sign of b flipped."""
     cov = np.array([[line.covariance[1, 1], -line.covariance[0, 1]],
                     [-line.covariance[1, 0], line.covariance[0, 0]]]) + 0.0  # + 0.0: a fixed zero reads 0, not -0
-    return UnificationFit(c_cyc=line.slope, b_cyc=-line.intercept + 0.0, c_cyc_se=line.slope_se,
+    return CycloneUnificationFit(c_cyc=line.slope, b_cyc=-line.intercept + 0.0, c_cyc_se=line.slope_se,
                           b_cyc_se=line.intercept_se, c_cyc_ci=line.slope_ci,
                           b_cyc_ci=(-line.intercept_ci[1] + 0.0, -line.intercept_ci[0] + 0.0), covariance=cov,
                           breakability=breakability, exponents=dict(exponents), line=line)
 
 
-def unification_errors(weighting: str, errors: str = "auto") -> str:
-    """The covariance type of the unification line's errors for setting ``fit_errors`` (statsmodels name).
-
-    ``"auto"`` gives each estimator its own: OLS the textbook errors (the thesis's numbers); WLS on the passes'
-    SEs the textbook errors too (its weights come from replicate scatter and the residual scale is re-estimated:
-    95 % intervals cover c_cyc and b_cyc in 96 % of synthetic campaigns, benchmarks/cyclone_unification.py);
-    FGLS the heteroscedasticity-robust HC3 errors (MacKinnon & White 1985), as the impact kind pairs them.
-    Raises InputError naming the setting for unknown values.
-    """
-    if weighting not in FIT_WEIGHTINGS:
-        raise InputError("unknown fit weighting of the unification line", field="fit_weighting",
-                         expected=" or ".join(FIT_WEIGHTINGS), got=weighting)
-    if errors not in FIT_ERRORS:
-        raise InputError("unknown error type of the unification line", field="fit_errors",
-                         expected=" or ".join(FIT_ERRORS), got=errors)
-    if errors == "auto":
-        return "HC3" if weighting == "relative" else "nonrobust"
-    return errors
 
 
 def unification_line(X, R, weighting: str = "ols", cov_type: str = "nonrobust", R_se=None, r_floor=0.0,
@@ -496,7 +335,7 @@ def unification_line(X, R, weighting: str = "ols", cov_type: str = "nonrobust", 
 
 def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS,
                     through_origin: bool = False, weighting: str = "ols", cov_type: str = "nonrobust",
-                    R_se=None, r_floor=0.0) -> UnificationFit:
+                    R_se=None, r_floor=0.0) -> CycloneUnificationFit:
     """Fit R = c_cyc X − b_cyc with X = αH/K_c² u^e_u d_p^e_d μ^e_μ (Fig 4-13, Eq 4-3; SI inputs, d_p in m).
 
     ``weighting`` / ``cov_type`` choose the estimator and its errors (:func:`unification_line`; default OLS with
@@ -504,14 +343,14 @@ def unification_fit(R, u, d_p, mu, breakability, exponents=LUMP_EXPONENTS,
     resolution of R (for ``"relative"``). ``through_origin=True`` fits the nested line R = c_cyc X (b_cyc = 0, no
     transition velocity). This function fits what it is asked; :func:`select_unification` decides between the two.
     """
-    X = lumped_abscissa(u, d_p, mu, breakability, exponents)
+    X = lumped_group(u, d_p, mu, breakability, None if dict(exponents) == LUMP_EXPONENTS else exponents)
     line = unification_line(X, R, weighting, cov_type, R_se=R_se, r_floor=r_floor, through_origin=through_origin)
     fit = _unification_from_line(line, breakability, exponents)
     fit.weighting, fit.cov_type = weighting, cov_type
     return fit
 
 
-def select_unification(full: UnificationFit, policy: SelectionPolicy) -> UnificationFit:
+def select_unification(full: CycloneUnificationFit, policy: SelectionPolicy) -> CycloneUnificationFit:
     """Keep the simplest unification line the data do not reject (issue 8): the line with intercept (Eq 4-3
     with −b_cyc, Fig 4-13) against the line through the origin, R = c_cyc X.
 
@@ -534,296 +373,6 @@ def select_unification(full: UnificationFit, policy: SelectionPolicy) -> Unifica
     return kept
 
 
-def kernel_table_rows(u: UnificationFit, u0: dict | None) -> list[dict]:
-    """Rows of the kernel table (kernel.csv): the constants the kernel uses, with SE and 95 % interval, the
-    transition velocities (none for a line through the origin), and, when the selection dropped b_cyc, the full
-    line with intercept for comparison (``used`` False)."""
-    unit_c = "kg s/m^2"
-    rows = [{"parameter": "c_cyc", "value": u.c_cyc, "se": u.c_cyc_se, "ci95_lo": u.c_cyc_ci[0],
-             "ci95_hi": u.c_cyc_ci[1], "unit": unit_c, "source": "fit", "used": True}]
-    if u.through_origin:
-        rows.append({"parameter": "b_cyc", "value": 0.0, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
-                     "unit": "1", "source": f"model selection ({u.selection.reason if u.selection else 'fixed'})",
-                     "used": True})
-        rows.append({"parameter": "u_cyc0", "value": np.nan, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
-                     "unit": "m/s", "source": "none: line through the origin, attrition at any velocity",
-                     "used": True})
-    else:
-        rows.append({"parameter": "b_cyc", "value": u.b_cyc, "se": u.b_cyc_se, "ci95_lo": u.b_cyc_ci[0],
-                     "ci95_hi": u.b_cyc_ci[1], "unit": "1", "source": "fit", "used": True})
-        rows += [{"parameter": f"u_cyc0[{k}]", "value": v, "se": np.nan, "ci95_lo": np.nan, "ci95_hi": np.nan,
-                  "unit": "m/s", "source": "Eq 4-4", "used": True} for k, v in (u0 or {}).items()]
-    if u.full is not None:
-        f = u.full
-        rows += [{"parameter": "c_cyc (full model, not used)", "value": f.c_cyc, "se": f.c_cyc_se,
-                  "ci95_lo": f.c_cyc_ci[0], "ci95_hi": f.c_cyc_ci[1], "unit": unit_c, "source": "fit", "used": False},
-                 {"parameter": "b_cyc (full model, not used)", "value": f.b_cyc, "se": f.b_cyc_se,
-                  "ci95_lo": f.b_cyc_ci[0], "ci95_hi": f.b_cyc_ci[1], "unit": "1", "source": "fit", "used": False}]
-    return rows
-
-
-# ---------------------------------------------------------------------------------------------- the result
-
-@dataclass
-class CycloneResult(ReductionResult):
-    """Reduction of a set of cyclone multi-pass tests.
-
-    Attributes
-    ----------
-    passes : DataFrame
-        One row per pass: masses, R⁻, R⁺, R*, R, loss, chaining difference, ``excluded`` and why.
-    conditions : DataFrame
-        One row per test: d_um, gas velocity, loading, R_mean, trend per pass with SE, excluded passes, in_fits.
-    trends : dict
-        test_id → :class:`LineFit` of R against pass number (or None).
-    one_variable : dict
-        "u", "mu", "d" → :class:`OneVariableIndex` (or None).
-    joint : PowerLawFit or None
-        Joint log-linear fit of mean R on u, μ, d.
-    power_law_method : str
-        "joint" or "one_variable": which set the ``power_law`` exponents report.
-    unification : UnificationFit or None
-        The line the kernel uses: the line through the origin when the model selection dropped b_cyc (then
-        ``unification.full`` / :attr:`unification_full` is the line with intercept), else the line with intercept.
-    schumann : DataFrame or None
-        Optional size-distribution data for the Schumann plot.
-    """
-
-    passes: pd.DataFrame = field(default_factory=pd.DataFrame)
-    conditions: pd.DataFrame = field(default_factory=pd.DataFrame)
-    trends: dict = field(default_factory=dict)
-    one_variable: dict = field(default_factory=dict)
-    joint: PowerLawFit | None = None
-    power_law_method: str = "joint"
-    unification: UnificationFit | None = None
-    schumann: pd.DataFrame | None = None
-    schumann_fits: list = field(default_factory=list)
-    material: str = ""
-    geometry: dict = field(default_factory=dict)
-
-    def inlet_pipe_table(self) -> pd.DataFrame:
-        """Particle to gas velocity ratio at the end of the inlet pipe per size cut (Eqs 4-59 to 4-61), at the
-        geometry's pipe length and at L_max = 1 m: the entrance effect the thesis suspects behind the size index."""
-        from labreduce.physics.cyclone import inlet_pipe_A, inlet_pipe_B, inlet_pipe_particle_velocity
-
-        L = float(self.geometry.get("L_inlet_m", 0.35))
-        d = np.sort(self.conditions["d_um"].unique())[::-1]
-        return pd.DataFrame({"d_um": d, "A_p": inlet_pipe_A(d), "B_p": inlet_pipe_B(d), "L_inlet_m": L,
-                             "v_p_over_u_at_L": inlet_pipe_particle_velocity(1.0, d, L),
-                             "v_p_over_u_at_Lmax": inlet_pipe_particle_velocity(1.0, d, 1.0)})
-
-    # ---- numbers
-    def power_law(self) -> dict:
-        doc: dict[str, Any] = {"method": None}
-        ov = {k: (v.to_dict() if v is not None else None) for k, v in self.one_variable.items()}
-        jt = self.joint.to_dict() if self.joint is not None else None
-        if self.power_law_method == "joint" and self.joint is not None:
-            doc["method"] = "joint log-linear OLS of mean R on u, mu, d (all conditions in fits)"
-            for k in ("u", "mu", "d"):
-                doc[f"exp_{k}"] = self.joint.exponents[k]
-                doc[f"exp_{k}_se"] = self.joint.exponents_se[k]
-                doc[f"exp_{k}_ci95"] = list(self.joint.exponents_ci[k])
-        else:
-            doc["method"] = ("one-variable log-log fits at fixed levels of the other two (thesis Table 4-2), "
-                             "common slope over the levels")
-            for k in ("u", "mu", "d"):
-                v = self.one_variable.get(k)
-                doc[f"exp_{k}"] = v.pooled if v else None
-                doc[f"exp_{k}_se"] = v.pooled_se if v else None
-                doc[f"exp_{k}_ci95"] = list(v.pooled_ci) if v else None
-        doc["thesis_table_4_2"] = dict(THESIS_EXPONENTS)
-        doc["one_variable"] = ov
-        doc["joint"] = jt
-        return doc
-
-    @property
-    def unification_full(self) -> UnificationFit | None:
-        """The line with intercept (thesis form) whichever line the selection kept (None when none was fitted)."""
-        return None if self.unification is None else self.unification.unification_full
-
-    def _u0_table(self, u: UnificationFit) -> tuple[dict, dict] | tuple[None, None]:
-        """u_cyc,0 and its Fieller interval per (d_p, μ) of the tests; (None, None) without a transition velocity
-        (a line through the origin: attrition at any velocity)."""
-        if u.through_origin:
-            return None, None
-        u0, u0ci = {}, {}
-        for r in self.conditions.itertuples():
-            key = f"{r.d_um:.4g}|{r.solids_loading:.3g}"
-            if key in u0:
-                continue
-            u0[key] = float(u.u0(r.d_um * 1e-6, r.solids_loading))
-            u0ci[key] = list(u.u0_interval(r.d_um * 1e-6, r.solids_loading))
-        return u0, u0ci
-
-    def kernel_summary(self) -> dict | None:
-        u = self.unification
-        if u is None:
-            return None
-        u0, u0ci = self._u0_table(u)
-        sel = u.selection_dict()
-        origin = u.through_origin  # a dropped b_cyc has no error or interval (null), not 0 ± 0
-        doc = {"c_cyc": u.c_cyc, "b_cyc": u.b_cyc, "c_cyc_se": u.c_cyc_se, "b_cyc_se": None if origin else u.b_cyc_se,
-               "c_cyc_ci95": list(u.c_cyc_ci), "b_cyc_ci95": None if origin else list(u.b_cyc_ci), "r2": u.line.r2,
-               "n": u.line.n,
-               "alpha_H_Kc2": u.breakability, "exponents": u.exponents, "through_origin": u.through_origin,
-               "method": u.method, "fit_weighting": u.weighting, "fit_errors": u.cov_type,
-               "b_cyc_source": (f"model selection ({u.selection.reason})" if u.through_origin and u.selection
-                                else "fit"),
-               "u_cyc0_m_s": u0, "u_cyc0_ci95_m_s": u0ci,
-               "transition_velocity": ("none: the line runs through the origin (b_cyc = 0), attrition at any gas "
-                                       "velocity" if u.through_origin else
-                                       "Eq 4-4" if u.has_transition else
-                                       "none: the fitted intercept is not negative (b_cyc <= 0)"),
-               "model_selection": sel,  # the one place of the intercept comparison (with used and policy)
-               "equation": ("R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) (Eq 4-3, the line through the origin "
-                            "kept by the model selection; b_cyc = 0, no transition velocity)" if u.through_origin
-                            else "R = c_cyc * alphaH/Kc^2 * u^3 / (d_p * mu^0.2) - b_cyc (Eq 4-3 with the fitted "
-                            "intercept); u_cyc0 = (b_cyc d_p mu^0.2 / (alphaH/Kc^2 c_cyc))^(1/3) (Eq 4-4, +1/3)")}
-        f = u.unification_full
-        fu0, fu0ci = self._u0_table(f)
-        doc["full_model"] = {"c_cyc": f.c_cyc, "b_cyc": f.b_cyc, "c_cyc_se": f.c_cyc_se, "b_cyc_se": f.b_cyc_se,
-                             "c_cyc_ci95": list(f.c_cyc_ci), "b_cyc_ci95": list(f.b_cyc_ci), "r2": f.line.r2,
-                             "n": f.line.n, "method": f.method, "covariance": f.covariance.tolist(),
-                             "u_cyc0_m_s": fu0,
-                             "u_cyc0_ci95_m_s": fu0ci, "used": not u.through_origin}
-        return doc
-
-    def to_json(self) -> dict:
-        passes = self.passes.drop(columns=[c for c in ("_row",) if c in self.passes.columns])
-        conds = []
-        for r in self.conditions.to_dict("records"):
-            conds.append({k: r[k] for k in ("test_id", "material", "d_um", "feed_lo_um", "feed_hi_um", "cutoff_um",
-                                           "gas_velocity_m_s", "solids_loading", "n_passes", "R_mean", "R_mean_se",
-                                           "R_minus_mean", "R_plus_mean", "R_trend_per_pass", "R_trend_se",
-                                           "R_trend_ci95", "excluded_passes", "in_fits", "source")})
-        return {"kind": self.kind, "material": self.material, "settings": self.settings,
-                "passes": passes.to_dict("records"), "conditions": conds, "power_law": self.power_law(),
-                "kernel": self.kernel_summary(),  # kernel.model_selection: the intercept comparison
-                "schumann": self.schumann_fits,
-                "flags": [f.to_dict() for f in self.flags]}
-
-    def tables(self) -> dict[str, pd.DataFrame]:
-        t = {"passes": self.passes.drop(columns=[c for c in ("_row",) if c in self.passes.columns]),
-             "conditions": self.conditions.drop(columns=["R_trend_ci95"]).assign(
-                 excluded_passes=[" ".join(map(str, x)) for x in self.conditions["excluded_passes"]])}
-        rows = []
-        for k in ("u", "mu", "d"):
-            v = self.one_variable.get(k)
-            rows.append({"variable": k, "method": "one-variable (pooled)", "exponent": v.pooled if v else np.nan,
-                         "se": v.pooled_se if v else np.nan, "cv_of_levels": v.cv if v else np.nan,
-                         "n": v.n if v else 0, "thesis": THESIS_EXPONENTS[k]})
-            if self.joint is not None:
-                rows.append({"variable": k, "method": "joint log-linear", "exponent": self.joint.exponents[k],
-                             "se": self.joint.exponents_se[k], "cv_of_levels": np.nan, "n": self.joint.n,
-                             "thesis": THESIS_EXPONENTS[k]})
-        t["power_law"] = pd.DataFrame(rows)
-        t["inlet_pipe"] = self.inlet_pipe_table()
-        u = self.unification
-        if u is not None:
-            t["kernel"] = pd.DataFrame(kernel_table_rows(u, self._u0_table(u)[0]))
-        return t
-
-    def figures(self) -> dict:
-        from labreduce.kinds.cyclone.kind import cyclone_figures
-
-        return cyclone_figures(self)
-
-    def report_sections(self) -> list:
-        from labreduce.kinds.cyclone.kind import cyclone_report_sections
-
-        return cyclone_report_sections(self)
-
-    def summary_rows(self) -> list[dict]:
-        """Rows for the campaign statistics table (same keys as the other kinds): the fitted kernel constants
-        and power indices, each with its 95 % interval."""
-        c = self.conditions
-        inf = c[c["in_fits"]]
-        cond = (f"{len(c)} tests ({len(inf)} in fits), u {inf['gas_velocity_m_s'].min():.3g}-"
-                f"{inf['gas_velocity_m_s'].max():.3g} m/s, μ {inf['solids_loading'].min():.2g}-"
-                f"{inf['solids_loading'].max():.2g}, d_p {inf['d_um'].min():.4g}-{inf['d_um'].max():.4g} µm"
-                if len(inf) else f"{len(c)} tests (none in fits)")
-        base = {"experiment": "cyclone", "material": self.material, "condition": cond}
-        rows = [{**base, "n": int(len(inf)), "quantity": "mean R per pass (tests in fits)",
-                 "value": float(inf["R_mean"].mean()) if len(inf) else None, "unit": "", "ci95_lo": None,
-                 "ci95_hi": None}]
-        u = self.unification
-        if u is not None:
-            rows.append({**base, "n": u.line.n, "quantity": "c_cyc", "value": u.c_cyc, "unit": "kg s/m^2",
-                         "ci95_lo": u.c_cyc_ci[0], "ci95_hi": u.c_cyc_ci[1]})
-            if u.through_origin:  # b_cyc fixed at 0 by the model selection: no interval to report
-                rows.append({**base, "n": u.line.n, "quantity": "b_cyc (0: line through the origin, no transition "
-                             "velocity)", "value": 0.0, "unit": "", "ci95_lo": None, "ci95_hi": None})
-            else:
-                rows.append({**base, "n": u.line.n, "quantity": "b_cyc", "value": u.b_cyc, "unit": "",
-                             "ci95_lo": u.b_cyc_ci[0], "ci95_hi": u.b_cyc_ci[1]})
-        pl = self.power_law()
-        for k in ("u", "mu", "d"):
-            if pl.get(f"exp_{k}") is not None:
-                rows.append({**base, "n": self.joint.n if self.power_law_method == "joint" and self.joint else
-                             (self.one_variable[k].n if self.one_variable.get(k) else None),
-                             "quantity": f"power index on {k} ({self.power_law_method})", "value": pl[f"exp_{k}"],
-                             "unit": "", "ci95_lo": pl[f"exp_{k}_ci95"][0], "ci95_hi": pl[f"exp_{k}_ci95"][1]})
-        return rows
-
-    def kernels(self) -> list[dict]:
-        u = self.unification
-        if u is None:
-            return []
-        c = self.conditions[self.conditions["in_fits"]]
-        e = u.exponents
-        unit_c = "kg*s/m^2" if e == LUMP_EXPONENTS else f"kg*s^{e['u'] - 2:g}*m^{-e['u'] - e['d']:g}"
-        return [{
-            "type": "cyclone", "name": "cyclone", "material": self.material, "equation": "Eq 4-3",
-            "parameters": {
-                "alpha_H_Kc2": {"value": u.breakability, "unit": "m^2/J", "source": "setting (Table 3-3)"},
-                "c_cyc": {"value": u.c_cyc, "unit": unit_c, "stderr": u.c_cyc_se, "source": "fit"},
-                "b_cyc": ({"value": 0.0, "unit": "dimensionless",
-                           "source": f"model selection ({u.selection.reason if u.selection else 'fixed'})"}
-                          if u.through_origin else
-                          {"value": u.b_cyc, "unit": "dimensionless", "stderr": u.b_cyc_se, "source": "fit"}),
-                "exp_u": {"value": e["u"], "unit": "dimensionless", "source": "Eq 4-3"},
-                "exp_d": {"value": e["d"], "unit": "dimensionless", "source": "Eq 4-3"},
-                "exp_mu": {"value": e["mu"], "unit": "dimensionless", "source": "Eq 4-3"}},
-            "covariance": {"names": u.fitted_names, "matrix": u.fitted_covariance.tolist()},
-            "validity": {
-                "u_cyc_in": {"min": float(c["gas_velocity_m_s"].min()), "max": float(c["gas_velocity_m_s"].max()),
-                             "unit": "m/s"},
-                "d_p": {"min": float(c["d_um"].min()), "max": float(c["d_um"].max()), "unit": "um"},
-                "mu": {"min": float(c["solids_loading"].min()), "max": float(c["solids_loading"].max()),
-                       "unit": "dimensionless"}},
-            "source": "fit",
-            "notes": (f"Straight line of the 20-pass mean R against X = alphaH/Kc^2 u^3/(d_p mu^0.2) over "
-                      f"{u.line.n} conditions (R² = {u.line.r2:.3f}), fitted by {u.method}; "
-                      + (f"through the origin: the data do not support an intercept ({u.selection.reason}), "
-                         "b_cyc = 0 and there is no transition velocity (model_selection=full gives the line with "
-                         "intercept)" if u.through_origin else
-                         "b_cyc is the magnitude of the negative intercept; u_cyc0 with exponent +1/3 (Eq 4-4 "
-                         "prints -1/3, a typo)")
-                      + ". Conditions whose debris was at the balance resolution are excluded."),
-            **({"provenance": {"model_selection": u.selection_dict()}} if u.selection is not None else {})}]
-
-    def report(self) -> str:
-        lines = [f"[[cyclone reduction]]  {len(self.files)} file(s), {len(self.conditions)} test(s), "
-                 f"{len(self.passes)} pass(es)"]
-        cols = ["test_id", "d_um", "gas_velocity_m_s", "solids_loading", "R_mean", "R_trend_per_pass",
-                "R_trend_se", "in_fits"]
-        with pd.option_context("display.width", 160, "display.max_columns", 20):
-            lines.append(self.conditions[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        pl = self.power_law()
-        lines.append(f"[[power law: {pl['method']}]]")
-        for k in ("u", "mu", "d"):
-            ci = pl.get(f"exp_{k}_ci95")
-            if pl.get(f"exp_{k}") is not None:
-                lines.append(f"    exp_{k} = {pl[f'exp_{k}']:.3f}  (95 %: {ci[0]:.3f} .. {ci[1]:.3f}; "
-                             f"thesis {THESIS_EXPONENTS[k]})")
-        if self.unification is not None:
-            lines.append(self.unification.report())
-        if self.flags:
-            lines.append(f"[[flags: {len(self.flags)}]]")
-            lines += [f"    {f}" for f in self.flags[:30]]
-            if len(self.flags) > 30:
-                lines.append(f"    ... {len(self.flags) - 30} more (see --json)")
-        return "\n".join(lines)
 
 
 def summarise_conditions(passes: pd.DataFrame, conditions: pd.DataFrame, min_passes: int = 3
@@ -903,3 +452,77 @@ def fit_across_conditions(conds: pd.DataFrame, breakability: float, flags: list[
         flags.append(Flag("fit", "unification line", f"the fitted intercept is not negative (b_cyc = "
                           f"{uni.b_cyc:.3g}); no transition velocity", level="warning"))
     return one, joint, uni
+
+
+def schumann_slopes(sch: pd.DataFrame, max_undersize_pct: float = 80.0) -> list[dict]:
+    """Schumann (Gates-Gaudin-Schuhmann) slope m of each series: log F against log(d/d_f) over 0 < F < 80 %.
+
+    Parallel lines (equal m) for cyclone and single-particle debris suggest the same breakage mechanism (thesis
+    §4.2.4.2, Fig 4-10; the fitting of m is labreduce's addition, the thesis compares the curves by eye).
+    """
+    out = []
+    for name, g in sch.groupby("series", sort=False):
+        g = g[(g["cum_undersize_pct"] > 0) & (g["cum_undersize_pct"] < max_undersize_pct)]
+        row = {"series": name, "source": g["source"].iloc[0] if len(g) else None, "n": int(len(g)),
+               "slope_m": None, "slope_se": None, "slope_ci95": None}
+        if len(g) >= 3:
+            fit = fit_line(np.log(g["d_over_df"]), np.log(g["cum_undersize_pct"]), what=f"Schumann slope of {name}")
+            row.update(slope_m=fit.slope, slope_se=fit.slope_se, slope_ci95=list(fit.slope_ci))
+        out.append(row)
+    return out
+
+
+
+def mean_extent_resolution(passes: pd.DataFrame, summary: pd.DataFrame, resolution_g: float) -> float:
+    """Resolution of a test's mean extent: the balance resolution over the charge (the median first-pass feed),
+    over √(median number of passes used) [-]: the floor of each mean's SE (fit_weighting=passes) and of s₀ in the
+    FGLS variance model (fit_weighting=relative)."""
+    first = passes.sort_values("pass_no").groupby("test_id")["m_feed_g"].first()
+    n_used = (summary["n_passes"] - summary["excluded_passes"].map(len)).clip(lower=1)
+    return float(resolution_g / np.median(first.to_numpy(float)) / np.sqrt(np.median(n_used)))
+
+
+
+def _pooled_settings(settings: list[dict], flags: list[Flag]) -> dict:
+    """The first workbook's settings, with a flag for each pooled-fit setting another workbook gives otherwise."""
+    st = settings[0]
+    for other in settings[1:]:
+        for k in ("breakability_m2_J", "representative_size", "power_law_method", "model_selection",
+                  "selection_criterion", "selection_alpha", "fit_weighting", "fit_errors"):
+            if other[k] != st[k]:
+                flags.append(Flag("settings", k, f"workbooks disagree on {k} ({st[k]} and {other[k]}); the first "
+                                  "workbook's value is used for the pooled fits"))
+    return st
+
+
+def reduce_cyclone_tables(conditions: pd.DataFrame, passes_df: pd.DataFrame, schumann: pd.DataFrame | None,
+                          settings: list[dict], geometries: list[dict], flags: list[Flag],
+                          files: list) -> CycloneResult:
+    """Reduce the checked tests and passes of one or more workbooks (:func:`labreduce.kinds.cyclone.schema.
+    read_cyclone`): all tests are pooled for the power laws and the unification line; ``settings`` and
+    ``geometries`` are per workbook (the first one's are used for the pooled fits)."""
+    flags = list(flags)
+    st = _pooled_settings(settings, flags)
+    mats = conditions["material"].unique()
+    if len(mats) > 1:
+        flags.append(Flag("materials", "conditions", f"{len(mats)} materials ({', '.join(map(str, mats))}) are "
+                          "pooled in one unification line"))
+    summary, trends = summarise_conditions(passes_df, conditions.drop(columns=["_row"]), st["min_passes"])
+    summary = summary.sort_values(["d_um", "gas_velocity_m_s", "solids_loading"], ascending=[False, True, True],
+                                  kind="stable").reset_index(drop=True)
+    for r in summary.itertuples():
+        if not r.in_fits and len(r.excluded_passes) < r.n_passes:
+            flags.append(Flag("excluded", f"test {r.test_id}", f"left out of the power laws and the unification "
+                              f"line: fewer than {st['min_passes']} passes above the balance resolution",
+                              level="info"))
+    one, joint, uni = fit_across_conditions(summary, st["breakability_m2_J"], flags, selection_policy(st),
+                                            weighting=st["fit_weighting"],
+                                            cov_type=unification_errors(st["fit_weighting"], st["fit_errors"]),
+                                            r_floor=mean_extent_resolution(passes_df, summary,
+                                                                            st["balance_resolution_g"]))
+    return CycloneResult(kind="cyclone", files=sorted(set(Path(x) for x in files)), flags=flags,
+                         settings={k: st[k] for k in DEFAULT_SETTINGS}, passes=passes_df, conditions=summary,
+                         trends=trends, one_variable=one, joint=joint, power_law_method=st["power_law_method"],
+                         unification=uni, schumann=schumann,
+                         schumann_fits=schumann_slopes(schumann) if schumann is not None else [],
+                         geometry=geometries[0], material=str(pd.Series(conditions["material"]).mode().iloc[0]))
