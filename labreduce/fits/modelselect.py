@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from labreduce.core.errors import InputError
+from labreduce.fits.linear import fit_line
+from labreduce.fits.powerlaw import check_identifiable, check_power_law_inputs, fit_power_law_loglinear
 
 CRITERIA = ("F", "aicc")
 POLICIES = ("simplest", "full")
@@ -226,9 +228,7 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
 # ---------------------------------------------------------------------------------- the three questions
 
 def _positive_logs(y, xs: dict, what: str):
-    from labreduce.fits.powerlaw import _check
-
-    return _check(y, xs, what)
+    return check_power_law_inputs(y, xs, what)
 
 
 def compare_common_exponent(y, xs: dict, pair: tuple[str, str], criterion: str = "F", alpha: float = 0.05,
@@ -338,8 +338,6 @@ def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=N
 
 
 def _loglinear_start(y, xs, refs, what):
-    from labreduce.fits.powerlaw import fit_power_law_loglinear
-
     pos = y > 0
     ll = fit_power_law_loglinear(y[pos], {k: v[pos] / refs[k] for k, v in xs.items()}, what=what)
     return ThresholdFit(ll.prefactor, 0.0, ll.exponents, math.nan, len(y), len(xs) + 1, True, dict(refs))
@@ -393,8 +391,6 @@ def compare_common_exponent_nls(y, xs: dict, pair: tuple[str, str], weights=None
     Where the pair's variables are collinear on log axes or one takes a single value, only the common exponent is
     identified: it is kept with that reason (no F, p). Raises InputError when even it is not identified.
     """
-    from labreduce.fits.powerlaw import check_identifiable
-
     a, b = pair
     if a not in xs or b not in xs:
         raise ValueError(f"pair {pair} not among the variables {list(xs)}")
@@ -475,8 +471,6 @@ def select_line_through_origin(line, policy: SelectionPolicy, cov_type: str = "n
         ``used`` is ``line`` or the line through the origin (a :class:`labreduce.fits.linear.LineFit` with
         ``through_origin`` True); ``comparison`` is None when the test cannot be made (fewer than three points).
     """
-    from labreduce.fits.linear import fit_line
-
     w = line.weights if line.weighted else None
     try:
         cmp = compare_intercept(line.x, line.y, weights=w, criterion=policy.criterion, alpha=policy.alpha,

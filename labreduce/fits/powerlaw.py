@@ -52,7 +52,9 @@ class PowerLawFit:
         return "\n".join(lines + [f"    note: {n}" for n in self.notes])
 
 
-def _check(y, xs: dict, what: str):
+def check_power_law_inputs(y, xs: dict, what: str):
+    """The response and explanatory variables as float arrays, refused (InputError) when a power law cannot be
+    fitted to them: non-positive responses, unidentifiable variables (:func:`check_identifiable`), too few points."""
     y = np.asarray(y, float)
     if not xs:
         raise ValueError("no explanatory variable")
@@ -114,7 +116,7 @@ def fit_power_law_loglinear(y, xs: dict, level: float = 0.95, what: str = "power
     """
     import statsmodels.api as sm
 
-    y, arrs = _check(y, xs, what)
+    y, arrs = check_power_law_inputs(y, xs, what)
     names = list(arrs)
     X = sm.add_constant(np.column_stack([np.log(arrs[k]) for k in names]), has_constant="add")
     res = sm.OLS(np.log(y), X).fit()
@@ -139,7 +141,7 @@ def fit_power_law_nls(y, xs: dict, weights=None, level: float = 0.95, what: str 
     import lmfit
     from scipy import stats
 
-    y, arrs = _check(y, xs, what)
+    y, arrs = check_power_law_inputs(y, xs, what)
     names = list(arrs)
     s0 = start or fit_power_law_loglinear(y, arrs, what=what)
     params = lmfit.Parameters()

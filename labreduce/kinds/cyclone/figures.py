@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from labreduce.fits.powerlaw import set_point_levels
+from labreduce.kinds.sieving import finish_schumann_axes
 from labreduce.physics.cyclone import THESIS_EXPONENTS, lumped_group
 
 
@@ -147,15 +148,7 @@ def figure_schumann(result):
     for name, g in result.schumann.groupby("series", sort=False):
         mk = "o-" if g["source"].iloc[0] == "cyclone" else "s--"
         ax.plot(g["d_over_df"], g["cum_undersize_pct"].clip(lower=1e-4), mk, ms=3.5, label=str(name))
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("d / d_f [-]")
-    ax.set_ylabel("cumulative undersize [%]")
-    ax.set_title("Schumann plot: cyclone against single-particle debris (thesis Fig 4-10)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return finish_schumann_axes(fig, ax, "Schumann plot: cyclone against single-particle debris (thesis Fig 4-10)", 7)
 
 
 def cyclone_figures(result) -> dict:

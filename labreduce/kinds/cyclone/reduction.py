@@ -277,13 +277,8 @@ def joint_power_law(R, u, mu, d) -> PowerLawFit:
 
 
 def _unification_from_line(line: LineFit, breakability: float, exponents: dict) -> CycloneUnificationFit:
-    """c_cyc = slope, b_cyc = −intercept, covariance reordered to (c_cyc, b_cyc) with the sign of b flipped."""
-    cov = np.array([[line.covariance[1, 1], -line.covariance[0, 1]],
-                    [-line.covariance[1, 0], line.covariance[0, 0]]]) + 0.0  # + 0.0: a fixed zero reads 0, not -0
-    return CycloneUnificationFit(c_cyc=line.slope, b_cyc=-line.intercept + 0.0, c_cyc_se=line.slope_se,
-                          b_cyc_se=line.intercept_se, c_cyc_ci=line.slope_ci,
-                          b_cyc_ci=(-line.intercept_ci[1] + 0.0, -line.intercept_ci[0] + 0.0), covariance=cov,
-                          breakability=breakability, exponents=dict(exponents), line=line)
+    """The unification line of a straight-line fit (c_cyc = slope, b_cyc = −intercept)."""
+    return CycloneUnificationFit(line=line, breakability=breakability, exponents=dict(exponents))
 
 
 

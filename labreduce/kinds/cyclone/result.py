@@ -65,21 +65,48 @@ class CycloneUnificationFit:
     :func:`unification_fit`.
     """
 
-    c_cyc: float
-    b_cyc: float
-    c_cyc_se: float
-    b_cyc_se: float
-    c_cyc_ci: tuple[float, float]
-    b_cyc_ci: tuple[float, float]
-    covariance: np.ndarray  # order (c_cyc, b_cyc); the b_cyc row and column are 0 for a line through the origin
+    line: LineFit  # R = slope·X + intercept: c_cyc = slope, b_cyc = −intercept
     breakability: float
     exponents: dict
-    line: LineFit
     full: "CycloneUnificationFit | None" = None  # the line with intercept, when this one is the simpler one kept
     selection: NestedComparison | None = None
     policy: str | None = None  # the model_selection mode that chose this line; None: not selected (a bare fit)
     weighting: str = "ols"  # setting fit_weighting: ols | passes | relative
     cov_type: str = "nonrobust"  # the errors of the line and of the intercept test (HC3: robust Wald F)
+
+    @property
+    def c_cyc(self) -> float:
+        """Cyclone attrition index, the slope of the line [kg s/m² for the Eq 4-3 exponents]."""
+        return self.line.slope
+
+    @property
+    def b_cyc(self) -> float:
+        """Magnitude of the negative intercept [-]."""
+        return -self.line.intercept + 0.0  # + 0.0: a fixed zero intercept reads 0, not -0
+
+    @property
+    def c_cyc_se(self) -> float:
+        return self.line.slope_se
+
+    @property
+    def b_cyc_se(self) -> float:
+        return self.line.intercept_se
+
+    @property
+    def c_cyc_ci(self) -> tuple[float, float]:
+        return self.line.slope_ci
+
+    @property
+    def b_cyc_ci(self) -> tuple[float, float]:
+        lo, hi = self.line.intercept_ci
+        return (-hi + 0.0, -lo + 0.0)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Covariance of (c_cyc, b_cyc): the line's (intercept, slope) one reordered, the sign of b flipped; the
+        b_cyc row and column are 0 for a line through the origin."""
+        cov = self.line.covariance
+        return np.array([[cov[1, 1], -cov[0, 1]], [-cov[1, 0], cov[0, 0]]]) + 0.0  # + 0.0: no -0
 
     @property
     def method(self) -> str:

@@ -12,6 +12,7 @@ import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.fits.modelselect import SELECTION_DEFAULTS, selection_policy
+from labreduce.kinds.sieving import feed_cut_columns
 from labreduce.kinds.cyclone.reduction import (DEFAULT_SETTINGS, TABLE_6_4_GEOMETRY, chaining_differences,
                                                gas_density, inlet_velocity, pass_extents, solids_loading)
 from labreduce.kinds.cyclone.result import unification_errors
@@ -57,10 +58,7 @@ SCHEMA = WorkbookSchema(
         Sheet("conditions", (
             Column("test_id", kind="str", description="unique test identifier"),
             Column("material", kind="str", required=False, default="F-CLC", description="material name"),
-            Column("feed_lo", "um", min=0, min_exclusive=True, description="lower sieve of the feed cut"),
-            Column("feed_hi", "um", min=0, min_exclusive=True, description="upper sieve of the feed cut"),
-            Column("cutoff", "um", min=0, min_exclusive=True, blank_ok=True, required=False, default=np.nan,
-                   description="cut-off sieve; blank = two sieves below feed_lo"),
+            *feed_cut_columns(),
             Column("gas_velocity", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False,
                    default=np.nan, description="gas inlet velocity u_cyc,in; blank = gas flow / inlet area"),
             Column("solids_loading", min=0, min_exclusive=True, blank_ok=True, required=False, default=np.nan,
@@ -183,6 +181,20 @@ def _geometry(book, flags: list[Flag]) -> dict:
     return {k: float(g[k].iloc[0]) for k in TABLE_6_4_GEOMETRY}
 
 
+def _given_or_computed(given: float, computed: float, rtol: float, flags: list[Flag], where: str,
+                       inconsistent: str) -> tuple[float | None, bool]:
+    """A test's set point: the given value (a warning ``inconsistent``, formatted with ``given`` and ``computed``,
+    when the value computed from the flows differs by more than ``rtol``), else the computed one; None when
+    neither is finite. Returns ``(value, whether it was computed)``."""
+    if np.isfinite(given):
+        if np.isfinite(computed) and abs(computed - given) > rtol * given:
+            flags.append(Flag("inconsistent", where, inconsistent.format(given=given, computed=computed)))
+        return given, False
+    if np.isfinite(computed):
+        return computed, True
+    return None, False
+
+
 def _conditions(book, geom: dict, st: dict, flags: list[Flag]) -> pd.DataFrame:
     c = book["conditions"].copy()
     out = []
@@ -207,38 +219,30 @@ def _conditions(book, geom: dict, st: dict, flags: list[Flag]) -> pd.DataFrame:
         T_C = float(r["T_C"]) if np.isfinite(r["T_C"]) else 20.0
         P = float(r["P_Pa"]) if np.isfinite(r["P_Pa"]) else 101325.0
         rho = float(gas_density(T_C + 273.15, P))
-        u_given = float(r["gas_velocity_m_s"])
         u_comp = float(inlet_velocity(Q, geom["a_cyc_m"], geom["b_cyc_m"])) if np.isfinite(Q) else np.nan
-        if np.isfinite(u_given):
-            u = u_given
-            if np.isfinite(u_comp) and abs(u_comp - u_given) > st["velocity_rtol"] * u_given:
-                flags.append(Flag("inconsistent", f"test {tid}", f"given gas velocity {u_given:.4g} m/s differs "
-                                  f"from gas_flow/(a·b) = {u_comp:.4g} m/s; the given value is used"))
-        elif np.isfinite(u_comp):
-            u = u_comp
-            if geom.get("_default"):
-                flags.append(Flag("default_geometry", f"test {tid}", "no sheet 'cyclone': the gas velocity is computed "
-                                  "with the Table 6-4 inlet slot (0.02 m × 0.01 m)", level="info"))
-        else:
+        u, computed = _given_or_computed(
+            float(r["gas_velocity_m_s"]), u_comp, st["velocity_rtol"], flags, f"test {tid}",
+            "given gas velocity {given:.4g} m/s differs from gas_flow/(a·b) = {computed:.4g} m/s; the given value "
+            "is used")
+        if u is None:
             raise row_error(c, i, "gas_velocity_m_s", "gas velocity neither given nor computable",
                             expected="gas_velocity_m_s, or gas_flow_m3_s with the inlet a_cyc_m, b_cyc_m of sheet "
                                      "'cyclone'")
-        mu_given = float(r["solids_loading"])
+        if computed and geom.get("_default"):
+            flags.append(Flag("default_geometry", f"test {tid}", "no sheet 'cyclone': the gas velocity is computed "
+                              "with the Table 6-4 inlet slot (0.02 m × 0.01 m)", level="info"))
         ms = float(r["solids_rate_g_s"])
         mu_comp = float(solids_loading(ms * 1e-3, Q, rho)) if np.isfinite(ms) and np.isfinite(Q) else np.nan
-        if np.isfinite(mu_given):
-            mu = mu_given
-            if np.isfinite(mu_comp) and abs(mu_comp - mu_given) > st["velocity_rtol"] * mu_given:
-                flags.append(Flag("inconsistent", f"test {tid}", f"given solids loading {mu_given:.4g} differs "
-                                  f"from solids_rate/(ρ_gas·gas_flow) = {mu_comp:.4g}; the given value is used"))
-        elif np.isfinite(mu_comp):
-            mu = mu_comp
-            if not (np.isfinite(r["T_C"]) and np.isfinite(r["P_Pa"])):
-                flags.append(Flag("default_gas_state", f"test {tid}", f"T_C or P_Pa blank: the gas density of the "
-                                  f"loading is that of air at {T_C:g} °C, {P:g} Pa", level="info"))
-        else:
+        mu, computed = _given_or_computed(
+            float(r["solids_loading"]), mu_comp, st["velocity_rtol"], flags, f"test {tid}",
+            "given solids loading {given:.4g} differs from solids_rate/(ρ_gas·gas_flow) = {computed:.4g}; the given "
+            "value is used")
+        if mu is None:
             raise row_error(c, i, "solids_loading", "solids loading neither given nor computable",
                             expected="solids_loading, or solids_rate_g_s and gas_flow_m3_s (Eq 4-2)")
+        if computed and not (np.isfinite(r["T_C"]) and np.isfinite(r["P_Pa"])):
+            flags.append(Flag("default_gas_state", f"test {tid}", f"T_C or P_Pa blank: the gas density of the "
+                              f"loading is that of air at {T_C:g} °C, {P:g} Pa", level="info"))
         d = float(representative_size(lo, hi, st["representative_size"]))
         out.append({"test_id": tid, "material": r["material"], "feed_lo_um": lo, "feed_hi_um": hi, "cutoff_um": cut,
                     "d_um": d, "gas_velocity_m_s": u, "solids_loading": mu, "gas_flow_m3_s": Q,

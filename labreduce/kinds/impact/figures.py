@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from labreduce.kinds.sieving import finish_schumann_axes
+
 
 def _pyplot():
     import matplotlib.pyplot as plt  # heavy optional dependency: loaded only when a figure is drawn
@@ -108,15 +110,8 @@ def figure_schumann(sch: pd.DataFrame):
         ax.plot(g["d_over_df"], g["undersize_percent"].clip(lower=1e-4), "o-", ms=3, label=str(rid))
     c = sch.drop_duplicates("run_id")
     ax.plot(c["cutoff_over_df"], 100 * c["R_prime"], "k*", ms=9, label="fragmentation threshold R′ (Eq 3-11)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("d / d_f [-]")
-    ax.set_ylabel("cumulative undersize [%]")
-    ax.set_title("Schumann plot")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=6)
-    fig.tight_layout()
-    return fig
+    return finish_schumann_axes(fig, ax, "Schumann plot", 6)
+
 
 def impact_figures(result) -> dict:
     """Every figure of an :class:`~labreduce.kinds.impact.result.ImpactResult`, by output name."""

@@ -14,6 +14,7 @@ import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.fits.modelselect import SELECTION_DEFAULTS, selection_policy
+from labreduce.kinds.sieving import feed_cut_columns
 from labreduce.readers.workbook import Column, Sheet, WorkbookSchema, find_workbooks, read_workbook
 
 INSTRUCTIONS = """
@@ -39,10 +40,7 @@ SCHEMA = WorkbookSchema(
             Column("material", kind="str", description="material name, as in sheet 'materials'"),
             Column("washed", kind="bool", description="true if washed by wet sieving before the test"),
             Column("tester", kind="str", choices=("SPIT", "SIT"), description="SPIT or SIT (Scirocco)"),
-            Column("feed_lo", "um", min=0, min_exclusive=True, description="lower sieve of the feed cut"),
-            Column("feed_hi", "um", min=0, min_exclusive=True, description="upper sieve of the feed cut"),
-            Column("cutoff", "um", min=0, min_exclusive=True, blank_ok=True, required=False,
-                   default=np.nan, description="cut-off sieve; blank = two sieves below feed_lo"),
+            *feed_cut_columns(),
             Column("velocity", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=np.nan,
                    description="impact velocity (SPIT)"),
             Column("pressure", "barg", min=0, blank_ok=True, required=False, default=np.nan,
