@@ -11,8 +11,8 @@ Campaigns (a few hundred per scenario), with the example generators' parameters:
   scripts/generate_jet.py), scatter 5 % relative + 0.1e-9 s⁻¹ absolute per condition (a steady window's SE);
 * jet, "pure power truth": the same without b_jet;
 * cyclone: the Table 4-1 tests above 14 m/s, R = R_ref (u/20)^2.75 (μ/0.1)^−0.21 (d/377.5 µm)^−0.87 (Table 4-2 via
-  experiments.cyclone.model_mean_R "power"), log-normal scatter 6.3 % per test mean (condition scatter 6 % and
-  20 passes of 8 %).
+  model_mean_R "power" of scripts/generate_cyclone.py), log-normal scatter 6.3 % per test mean (condition scatter
+  6 % and 20 passes of 8 %).
 
 Printed per estimator: bias and spread of each exponent, coverage of the 95 % intervals, failures, and the time
 per fit as a ratio to log-log OLS in the same process. Also, for the jet, how often labreduce.fits.modelselect keeps

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from labreduce.kernels.evaluate import cyclone_extent as kernel_extent
+from labreduce.kernels.evaluate import cyclone_u0
 from labreduce.physics.cyclone import (cyclone_extent, inlet_pipe_A, inlet_pipe_B, inlet_pipe_particle_velocity,
                                        lumped_group, transition_velocity)
 
@@ -51,3 +53,14 @@ def test_cyclone_extent_table_and_threshold():
     assert cyclone_extent(24, 377.5e-6, 1.0, ALPHA, C_CYC) == pytest.approx(1.65e-3, rel=3e-3)
     assert cyclone_extent(16, 196e-6, 0.1, ALPHA, C_CYC, 1.0) == 0.0
     assert cyclone_extent(20, 377.5e-6, 0.1, ALPHA, C_CYC, B_CYC) == pytest.approx(1.459e-3, rel=3e-3)
+
+
+def test_kernel_evaluation_calls_the_one_cyclone_correlation():
+    # Eqs 4-3/4-4 are written once (physics.cyclone); the kernel evaluation passes its indices through
+    p = {"alpha_H_Kc2": ALPHA, "c_cyc": C_CYC, "b_cyc": B_CYC, "exp_u": 2.75, "exp_d": -0.87, "exp_mu": -0.21}
+    e = {"u": 2.75, "d": -0.87, "mu": -0.21}
+    u, d, mu = np.array([12.0, 20.0, 24.0]), np.array([377.5e-6, 265e-6, 196e-6]), np.array([0.1, 0.3, 1.0])
+    np.testing.assert_array_equal(kernel_extent(p, u, d, mu), cyclone_extent(u, d, mu, ALPHA, C_CYC, B_CYC, e))
+    np.testing.assert_array_equal(cyclone_u0(p, d, mu), transition_velocity(d, mu, ALPHA, C_CYC, B_CYC, e))
+    assert lumped_group(20.0, 377.5e-6, 0.1, ALPHA, {"u": 3.0, "d": -1.0, "mu": -0.2}) == pytest.approx(
+        lumped_group(20.0, 377.5e-6, 0.1, ALPHA), rel=1e-14)

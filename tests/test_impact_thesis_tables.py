@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from labreduce.kernels.evaluate import single_particle_v0
+from labreduce.kinds.dem.reduction import transition_velocity as dem_v0
 from labreduce.physics.breakage import cutoff_sieve, fragmentation_threshold, representative_size, truncate
 from labreduce.physics.impact import transition_velocity
 
@@ -48,3 +50,12 @@ def test_inclined_transition_velocity_scales_with_sin_theta():
 
 def test_no_transition_velocity_for_non_positive_b_sp():
     assert np.isnan(transition_velocity(2.69e-5, -1e-3, 3300.0, 377e-6))
+
+
+def test_one_transition_velocity_for_the_impact_kind_dem_and_the_kernels():
+    # Eq 3-14/4-46 is written once (physics.impact); the DEM reduction and the kernel evaluation give its bits
+    d = np.array([196e-6, 265e-6, 377.5e-6])
+    theta = np.deg2rad(np.array([90.0, 60.0, 30.0]))
+    v = transition_velocity(2.69e-5, 2.32e-5, 3300.0, d, theta)
+    np.testing.assert_array_equal(dem_v0(d, theta, 3300.0, 2.69e-5, 2.32e-5), v)
+    np.testing.assert_array_equal(single_particle_v0({"alpha_H_Kc2": 2.69e-5, "b_sp": 2.32e-5}, d, 3300.0, theta), v)

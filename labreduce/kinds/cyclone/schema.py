@@ -181,18 +181,21 @@ def _geometry(book, flags: list[Flag]) -> dict:
     return {k: float(g[k].iloc[0]) for k in TABLE_6_4_GEOMETRY}
 
 
-def _given_or_computed(given: float, computed: float, rtol: float, flags: list[Flag], where: str,
-                       inconsistent: str) -> tuple[float | None, bool]:
-    """A test's set point: the given value (a warning ``inconsistent``, formatted with ``given`` and ``computed``,
-    when the value computed from the flows differs by more than ``rtol``), else the computed one; None when
-    neither is finite. Returns ``(value, whether it was computed)``."""
+def _set_point(c: pd.DataFrame, i: int, column: str, computed: float, rtol: float, flags: list[Flag],
+               inconsistent: str, expected: str) -> tuple[float, bool]:
+    """A test's set point in ``column`` of row ``i``: the given value (a warning ``inconsistent``, formatted with
+    ``given`` and ``computed``, when the value computed from the flows differs by more than ``rtol``), else the
+    computed one; a row error expecting ``expected`` when neither is finite. Returns ``(value, computed?)``."""
+    given = float(c[column].iloc[i])
     if np.isfinite(given):
         if np.isfinite(computed) and abs(computed - given) > rtol * given:
-            flags.append(Flag("inconsistent", where, inconsistent.format(given=given, computed=computed)))
+            flags.append(Flag("inconsistent", f"test {c['test_id'].iloc[i]}",
+                              inconsistent.format(given=given, computed=computed)))
         return given, False
     if np.isfinite(computed):
         return computed, True
-    return None, False
+    what = column.rsplit("_m_s", 1)[0].replace("_", " ")
+    raise row_error(c, i, column, f"{what} neither given nor computable", expected=expected)
 
 
 def _conditions(book, geom: dict, st: dict, flags: list[Flag]) -> pd.DataFrame:
@@ -220,26 +223,19 @@ def _conditions(book, geom: dict, st: dict, flags: list[Flag]) -> pd.DataFrame:
         P = float(r["P_Pa"]) if np.isfinite(r["P_Pa"]) else 101325.0
         rho = float(gas_density(T_C + 273.15, P))
         u_comp = float(inlet_velocity(Q, geom["a_cyc_m"], geom["b_cyc_m"])) if np.isfinite(Q) else np.nan
-        u, computed = _given_or_computed(
-            float(r["gas_velocity_m_s"]), u_comp, st["velocity_rtol"], flags, f"test {tid}",
-            "given gas velocity {given:.4g} m/s differs from gas_flow/(a·b) = {computed:.4g} m/s; the given value "
-            "is used")
-        if u is None:
-            raise row_error(c, i, "gas_velocity_m_s", "gas velocity neither given nor computable",
-                            expected="gas_velocity_m_s, or gas_flow_m3_s with the inlet a_cyc_m, b_cyc_m of sheet "
-                                     "'cyclone'")
+        u, computed = _set_point(
+            c, i, "gas_velocity_m_s", u_comp, st["velocity_rtol"], flags, "given gas velocity {given:.4g} m/s differs "
+            "from gas_flow/(a·b) = {computed:.4g} m/s; the given value is used",
+            "gas_velocity_m_s, or gas_flow_m3_s with the inlet a_cyc_m, b_cyc_m of sheet 'cyclone'")
         if computed and geom.get("_default"):
             flags.append(Flag("default_geometry", f"test {tid}", "no sheet 'cyclone': the gas velocity is computed "
                               "with the Table 6-4 inlet slot (0.02 m × 0.01 m)", level="info"))
         ms = float(r["solids_rate_g_s"])
         mu_comp = float(solids_loading(ms * 1e-3, Q, rho)) if np.isfinite(ms) and np.isfinite(Q) else np.nan
-        mu, computed = _given_or_computed(
-            float(r["solids_loading"]), mu_comp, st["velocity_rtol"], flags, f"test {tid}",
-            "given solids loading {given:.4g} differs from solids_rate/(ρ_gas·gas_flow) = {computed:.4g}; the given "
-            "value is used")
-        if mu is None:
-            raise row_error(c, i, "solids_loading", "solids loading neither given nor computable",
-                            expected="solids_loading, or solids_rate_g_s and gas_flow_m3_s (Eq 4-2)")
+        mu, computed = _set_point(
+            c, i, "solids_loading", mu_comp, st["velocity_rtol"], flags, "given solids loading {given:.4g} differs "
+            "from solids_rate/(ρ_gas·gas_flow) = {computed:.4g}; the given value is used",
+            "solids_loading, or solids_rate_g_s and gas_flow_m3_s (Eq 4-2)")
         if computed and not (np.isfinite(r["T_C"]) and np.isfinite(r["P_Pa"])):
             flags.append(Flag("default_gas_state", f"test {tid}", f"T_C or P_Pa blank: the gas density of the "
                               f"loading is that of air at {T_C:g} °C, {P:g} Pa", level="info"))
