@@ -53,6 +53,25 @@ class LineFit:
         return yhat - half, yhat + half
 
     @property
+    def threshold(self) -> float:
+        """b of the line written y = slope·x − b (the thesis's b_sp, b_cyc): the magnitude of a negative intercept;
+        0, not −0, for a line through the origin."""
+        return -self.intercept + 0.0
+
+    @property
+    def threshold_ci(self) -> tuple[float, float]:
+        """Interval of :attr:`threshold` (the intercept's, negated)."""
+        lo, hi = self.intercept_ci
+        return (-hi + 0.0, -lo + 0.0)
+
+    @property
+    def slope_threshold_covariance(self) -> np.ndarray:
+        """Covariance of (slope, b) for y = slope·x − b: :attr:`covariance` reordered, the sign of b flipped; the b
+        row and column are 0 for a line through the origin."""
+        cov = self.covariance
+        return np.array([[cov[1, 1], -cov[0, 1]], [-cov[1, 0], cov[0, 0]]]) + 0.0  # + 0.0: no -0
+
+    @property
     def x_intercept(self) -> float:
         """Where the line crosses y = 0."""
         return -self.intercept / self.slope if self.slope != 0 else float("nan")

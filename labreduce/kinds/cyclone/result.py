@@ -82,7 +82,7 @@ class CycloneUnificationFit:
     @property
     def b_cyc(self) -> float:
         """Magnitude of the negative intercept [-]."""
-        return -self.line.intercept + 0.0  # + 0.0: a fixed zero intercept reads 0, not -0
+        return self.line.threshold
 
     @property
     def c_cyc_se(self) -> float:
@@ -98,15 +98,13 @@ class CycloneUnificationFit:
 
     @property
     def b_cyc_ci(self) -> tuple[float, float]:
-        lo, hi = self.line.intercept_ci
-        return (-hi + 0.0, -lo + 0.0)
+        return self.line.threshold_ci
 
     @property
     def covariance(self) -> np.ndarray:
         """Covariance of (c_cyc, b_cyc): the line's (intercept, slope) one reordered, the sign of b flipped; the
         b_cyc row and column are 0 for a line through the origin."""
-        cov = self.line.covariance
-        return np.array([[cov[1, 1], -cov[0, 1]], [-cov[1, 0], cov[0, 0]]]) + 0.0  # + 0.0: no -0
+        return self.line.slope_threshold_covariance
 
     @property
     def method(self) -> str:

@@ -51,12 +51,11 @@ class BreakabilityFit:
 
     @property
     def b_sp(self) -> float:
-        return -self.line.intercept + 0.0  # + 0.0: a fixed zero intercept reads 0, not -0
+        return self.line.threshold  # a fixed zero intercept reads 0, not -0
 
     @property
     def b_sp_ci(self) -> tuple[float, float]:
-        lo, hi = self.line.intercept_ci
-        return (-hi + 0.0, -lo + 0.0)
+        return self.line.threshold_ci
 
     @property
     def transition_defined(self) -> bool:
