@@ -11,8 +11,8 @@ Campaigns (a few hundred per scenario), with the example generators' parameters:
   scripts/generate_jet.py), scatter 5 % relative + 0.1e-9 s⁻¹ absolute per condition (a steady window's SE);
 * jet, "pure power truth": the same without b_jet;
 * cyclone: the Table 4-1 tests above 14 m/s, R = R_ref (u/20)^2.75 (μ/0.1)^−0.21 (d/377.5 µm)^−0.87 (Table 4-2 via
-  experiments.cyclone.model_mean_R "power"), log-normal scatter 6.3 % per test mean (condition scatter 6 % and
-  20 passes of 8 %).
+  model_mean_R "power" of scripts/generate_cyclone.py), log-normal scatter 6.3 % per test mean (condition scatter
+  6 % and 20 passes of 8 %).
 
 Printed per estimator: bias and spread of each exponent, coverage of the 95 % intervals, failures, and the time
 per fit as a ratio to log-log OLS in the same process. Also, for the jet, how often labreduce.fits.modelselect keeps
@@ -66,8 +66,10 @@ def jet_truth(b: float) -> np.ndarray:
 
 
 def cyclone_design():
-    from labreduce.kinds.cyclone.kind import TABLE_4_1
+    from labreduce.cli.bench import load_generator
     from labreduce.physics.breakage import representative_size
+
+    TABLE_4_1 = load_generator("cyclone").TABLE_4_1
 
     rows = []
     lo, hi = TABLE_4_1["velocity_loading"]["cut"]
@@ -141,14 +143,15 @@ def main(argv=None):
     ap, a = script_arguments(argv, __doc__, 300, 60, "campaigns per scenario", ROOT / "benchmarks" / "results",
                              "CSV and chart")
     reps = a.repeats
-    from labreduce.cli.bench import out_dir, print_doc, say_for, table_doc
+    from labreduce.cli.bench import load_generator, out_dir, print_doc, say_for, table_doc
     from labreduce.cli.main import progress
 
     say = say_for(a.json)
     out = out_dir(ap, a.out)
     from labreduce.fits.modelselect import compare_threshold
-    from labreduce.kinds.cyclone.reduction import THESIS_EXPONENTS
-    from labreduce.kinds.cyclone.kind import model_mean_R
+    from labreduce.physics.cyclone import THESIS_EXPONENTS
+
+    model_mean_R = load_generator("cyclone").model_mean_R
 
     rng = np.random.default_rng(SEED)
     rows, kept = [], {}

@@ -52,7 +52,9 @@ class PowerLawFit:
         return "\n".join(lines + [f"    note: {n}" for n in self.notes])
 
 
-def _check(y, xs: dict, what: str):
+def check_power_law_inputs(y, xs: dict, what: str):
+    """The response and explanatory variables as float arrays, refused (InputError) when a power law cannot be
+    fitted to them: non-positive responses, unidentifiable variables (:func:`check_identifiable`), too few points."""
     y = np.asarray(y, float)
     if not xs:
         raise ValueError("no explanatory variable")
@@ -69,6 +71,22 @@ def _check(y, xs: dict, what: str):
     if len(y) <= p:
         raise InputError(f"{what}: {len(y)} point(s) for {p} parameters", expected=f"more than {p} points")
     return y, arrs
+
+
+def set_point_levels(values, rtol: float = 0.03) -> np.ndarray:
+    """Integer level labels of nearly equal values (a set point read off instruments): sorted, a new level starts
+    where a value exceeds the first value of the current level by more than ``rtol`` of it. The fixed levels of a
+    one-variable power-law design (thesis Table 4-2 method)."""
+    v = np.asarray(values, float)
+    order = np.argsort(v)
+    labels = np.empty(len(v), int)
+    lab, ref = -1, None
+    for i in order:
+        if ref is None or abs(v[i] - ref) > rtol * abs(ref):
+            lab += 1
+            ref = v[i]
+        labels[i] = lab
+    return labels
 
 
 def check_identifiable(xs: dict, what: str = "power-law fit") -> None:
@@ -98,7 +116,7 @@ def fit_power_law_loglinear(y, xs: dict, level: float = 0.95, what: str = "power
     """
     import statsmodels.api as sm
 
-    y, arrs = _check(y, xs, what)
+    y, arrs = check_power_law_inputs(y, xs, what)
     names = list(arrs)
     X = sm.add_constant(np.column_stack([np.log(arrs[k]) for k in names]), has_constant="add")
     res = sm.OLS(np.log(y), X).fit()
@@ -123,7 +141,7 @@ def fit_power_law_nls(y, xs: dict, weights=None, level: float = 0.95, what: str 
     import lmfit
     from scipy import stats
 
-    y, arrs = _check(y, xs, what)
+    y, arrs = check_power_law_inputs(y, xs, what)
     names = list(arrs)
     s0 = start or fit_power_law_loglinear(y, arrs, what=what)
     params = lmfit.Parameters()

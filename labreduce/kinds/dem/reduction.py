@@ -39,6 +39,7 @@ from labreduce.kinds.dem.result import DEMSimulation
 from labreduce.kinds.dem.schema import (aggregate_contacts, aggregate_particles, read_coupling, region_index,
                                         regions_from_exports)
 from labreduce.readers import dem as P
+from labreduce.physics.impact import transition_velocity as impact_transition_velocity
 
 _SINGLE_PARTICLE = thesis_kernels()["single_particle"].params_si  # washed F-CLC, Table 3-3
 
@@ -72,9 +73,7 @@ def transition_velocity(d_p, theta, rho_p, breakability, b_sp):
 
     ``theta`` in rad; infinite for θ = 0 (a grazing contact never chips). SI inputs.
     """
-    s = np.sin(np.asarray(theta, float))
-    with np.errstate(divide="ignore"):
-        return np.sqrt(b_sp / (breakability * rho_p * np.asarray(d_p, float) * s))
+    return impact_transition_velocity(breakability, b_sp, rho_p, d_p, np.asarray(theta, float))
 
 
 def chipping_extent(v_sq, theta, d_p, rho_p, breakability, b_sp=0.0):
