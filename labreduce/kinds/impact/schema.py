@@ -14,9 +14,9 @@ import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.fits.modelselect import SELECTION_DEFAULTS, selection_policy
+from labreduce.kinds.materials import load_materials
 from labreduce.kinds.sieving import feed_cut_columns
 from labreduce.readers.workbook import Column, Sheet, WorkbookSchema, find_workbooks, read_workbook
-from labreduce.kinds.materials import load_materials
 
 INSTRUCTIONS = """
 One row per test in sheet 'runs'. Masses in grams as weighed: m_feed_g fed, m_mother_g retained on the cut-off
