@@ -193,7 +193,7 @@ def test_missing_feed_rate_is_an_input_error(capsys, sim):
 
 def test_separate_pw_and_pp_files_with_constant_type(tmp_path):
     # EDEM can export P-W and P-P collisions to separate files without a type column
-    from labreduce.kinds.dem import kind as E
+    from labreduce.kinds import dem as E
 
     src = RAW / SIM
     d = tmp_path / "split"

@@ -63,7 +63,7 @@ def test_line_through_origin_is_used_and_recovers_the_slope(no_intercept_campaig
 
 
 def test_through_origin_is_reported_exported_and_flagged(no_intercept_campaigns):
-    from labreduce.kernels.format import Kernel
+    from labreduce.kernels.model import Kernel
 
     r = next(r for r in no_intercept_campaigns if r.fits[0].through_origin)
     f = r.fits[0]

@@ -154,7 +154,7 @@ def test_shipped_schema_agrees_with_the_checks(thesis_file):
     jsonschema.Draft202012Validator.check_schema(schema)
     doc = json.loads(thesis_file.read_text())
     jsonschema.validate(doc, schema)
-    from labreduce.kernels.format import schema_problems
+    from labreduce.kernels.check import schema_problems
 
     for edit in (lambda d: d["kernels"][1]["parameters"].pop("c_jet"),
                  lambda d: d.update(schema_version=2),

@@ -95,7 +95,7 @@ def test_deconvolve_beta_cli(tmp_path, capsys):
     assert c1["parameters"]["e_a"]["value"] == pytest.approx(1.64, rel=1e-4)
     k = doc["kernel"]  # a debris_psd kernel entry the kernel file accepts
     assert k["type"] == "debris_psd" and k["parameters"]["beta"]["value"] == pytest.approx(0.92, rel=1e-5)
-    from labreduce.kernels.format import check_kernel, errors
+    from labreduce.kernels.check import check_kernel, errors
 
     assert errors(check_kernel(k)) == []
 

@@ -15,7 +15,8 @@ from typing import Iterable
 from labreduce import __version__, kinds
 from labreduce.core.errors import InputError
 from labreduce.core.io import dumps_json, sha256
-from labreduce.kernels.format import Kernel, KernelSet, default_name, utc_now
+from labreduce.kernels.check import default_name
+from labreduce.kernels.model import Kernel, KernelSet, utc_now
 from labreduce.kinds.materials import materials_from_results
 
 

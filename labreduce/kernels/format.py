@@ -17,12 +17,8 @@ from typing import Any, Iterable, Mapping
 
 from labreduce.core.errors import InputError
 from labreduce.core.io import write_json
-from labreduce.kernels.check import (Problem, check, check_kernel, default_name, errors,  # noqa: F401
-                                     schema_problems)
-from labreduce.kernels.model import Kernel, KernelSet, Parameter, utc_now  # noqa: F401
-from labreduce.kernels.spec import FORMAT, SCHEMA_VERSION  # noqa: F401
-from labreduce.kernels.units import (format_dimension, parse_dimension, same_dimension,  # noqa: F401
-                                     unit_factor)
+from labreduce.kernels.check import check, default_name, errors
+from labreduce.kernels.model import Kernel, KernelSet, utc_now
 
 
 def from_dict(doc: Any, file=None) -> KernelSet:

@@ -326,7 +326,8 @@ def psd_cases():
     case(p, ["psd", "stats", "{path}"], expect="any", note="UTF-16 without BOM: decoded or refused, never a crash")
     p = d / "xlsx_that_is_csv.xlsx"
     p.write_text("size_um,volume_percent\n10,50\n20,50\n")
-    case(p, ["psd", "stats", "{path}"])
+    case(p, ["psd", "stats", "{path}"], expect="ok",
+         note="read by content whatever the extension: a bed-PSD CSV (upper class edges) named .xlsx")
     p = d / "sizes_not_increasing.csv"
     p.write_text("size_um,volume_percent\n10,20\n30,20\n20,20\n40,20\n50,20\n")
     case(p, ["psd", "stats", "{path}"], expect="any")
