@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 
 import numpy as np
 
@@ -82,8 +83,6 @@ def fmt_pm(value, err, sig: int = DEFAULT_SIG) -> str:
 
 def fmt_value(value, sig: int = DEFAULT_SIG) -> str:
     """Any setting-like value: numbers via :func:`fmt_number`, lists joined, dicts as ``k=v``, paths by name."""
-    from pathlib import Path
-
     if isinstance(value, (list, tuple, np.ndarray)):
         return ", ".join(fmt_value(v, sig) for v in value)
     if isinstance(value, dict):

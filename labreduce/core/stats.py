@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
 
 
 def mean_cv(values) -> dict:
@@ -31,6 +30,8 @@ def mean_cv(values) -> dict:
     mean = float(v.mean())
     sd = float(v.std(ddof=1)) if n > 1 else float("nan")
     se = sd / math.sqrt(n) if n > 1 else float("nan")
+    from scipy import stats  # heavy (about 1 s): loaded on first use, not by every command that imports a kind
+
     t = float(stats.t.ppf(0.975, n - 1)) if n > 1 else float("nan")
     return {"mean": mean, "sd": sd, "cv": sd / mean if n > 1 and mean else float("nan"), "n": n, "se": se,
             "ci95": [mean - t * se, mean + t * se]}

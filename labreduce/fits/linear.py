@@ -42,7 +42,7 @@ class LineFit:
 
     def predict_band(self, x, level: float = 0.95):
         """Confidence band of the mean line at ``x``: returns (lower, upper)."""
-        from scipy import stats
+        from scipy import stats  # heavy: loaded on first use
 
         x = np.asarray(x, float)
         X = np.column_stack([np.ones_like(x), x])
@@ -118,7 +118,7 @@ def fit_line(x, y, weights=None, level: float = 0.95, what: str = "straight-line
     InputError
         Fewer than three points, non-finite values, or a single abscissa value (the slope is not identified).
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy: loaded when a fit runs
 
     x = np.asarray(x, float)
     y = np.asarray(y, float)
@@ -188,7 +188,7 @@ def fgls_relative_scatter(x, y, floor, cov_type: str = "HC3", what: str = "strai
     LineFit
         ``method`` is :data:`FGLS_RELATIVE_METHOD`; ``notes`` give s₀ and c; ``weights`` the final 1/var.
     """
-    from scipy.optimize import nnls
+    from scipy.optimize import nnls  # heavy: loaded on first use
 
     x = np.asarray(x, float)
     y = np.asarray(y, float)

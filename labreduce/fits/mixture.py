@@ -15,6 +15,7 @@ Components are reported in order of increasing mode.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -164,7 +165,7 @@ def _residual_scale(y, weighting: str) -> np.ndarray:
 
 
 def _fit_once(kind, edges, y, K, start, d_max, fit_d_max, scale=1.0):
-    import lmfit
+    import lmfit  # heavy: loaded when a fit runs
 
     P = lmfit.Parameters()
     for k in range(K):
@@ -197,8 +198,6 @@ def _fit_once(kind, edges, y, K, start, d_max, fit_d_max, scale=1.0):
         w = _weights(v)
         m = sum(wk * _component_cdf_diff(kind, edges, c) for wk, c in zip(w, comps))
         return (m - y) / scale
-
-    import warnings
 
     with warnings.catch_warnings():
         # an ill-determined parameter gets stderr NaN; lmfit warns about the sqrt of a negative variance

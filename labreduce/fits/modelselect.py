@@ -176,7 +176,7 @@ def compare_nested(rss_simple: float, k_simple: int, rss_full: float, k_full: in
         ``kept`` is the simple model unless the data reject it. Where the fuller model has no residual degrees
         of freedom (n ≤ k_full) it cannot be tested and the simple one is kept, saying so.
     """
-    from scipy import stats
+    from scipy import stats  # heavy: loaded on first use
 
     if criterion not in CRITERIA:
         raise InputError("unknown model-selection criterion", field="criterion", expected=" or ".join(CRITERIA),
@@ -241,7 +241,7 @@ def compare_common_exponent(y, xs: dict, pair: tuple[str, str], criterion: str =
     :func:`labreduce.fits.powerlaw.fit_power_law_loglinear`), except that collinear ``pair`` variables are
     allowed here: then only the common-exponent model is identified and it is kept with that reason.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy: loaded when a fit runs
 
     a, b = pair
     if a not in xs or b not in xs:
@@ -303,7 +303,7 @@ def _fit_threshold_power_law(y, xs, refs, weights, with_threshold: bool, start=N
     definition. ``start`` (a ThresholdFit) gives the starting values; a common exponent starts at the mean of the
     start's two exponents.
     """
-    import lmfit
+    import lmfit  # heavy: loaded when a fit runs
 
     y = np.asarray(y, float)
     xr = {k: np.asarray(v, float) / refs[k] for k, v in xs.items()}
@@ -438,7 +438,7 @@ def compare_intercept(x, y, weights=None, criterion: str = "F", alpha: float = 0
     the impact fit reports its intervals with) the F statistic is the robust Wald one, (b / se_HC3(b))², so the test
     and the interval of b agree; otherwise the classical RSS F-test.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy: loaded when a fit runs
 
     x = np.asarray(x, float)
     y = np.asarray(y, float)

@@ -114,7 +114,7 @@ def fit_power_law_loglinear(y, xs: dict, level: float = 0.95, what: str = "power
     Returns exponents with standard errors and intervals; the prefactor's SE comes from the delta method
     (SE_A = A · SE_lnA). The AIC is that of the log-space model.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy: loaded when a fit runs
 
     y, arrs = check_power_law_inputs(y, xs, what)
     names = list(arrs)
@@ -138,7 +138,7 @@ def fit_power_law_nls(y, xs: dict, weights=None, level: float = 0.95, what: str 
     Starts from the log-linear solution. ``weights`` multiply the residuals (lmfit convention: 1/σ).
     Intervals are ±t·SE from the covariance lmfit estimates.
     """
-    import lmfit
+    import lmfit  # heavy: loaded when a fit runs
     from scipy import stats
 
     y, arrs = check_power_law_inputs(y, xs, what)

@@ -139,7 +139,7 @@ def fit_model(psd: PSD, model: str, q_range=(0.005, 0.995), target: str = "cumul
     ``target="fractions"`` fits the class fractions ΔQ_i = Q(x_hi) − Q(x_lo) of the same classes instead;
     their residuals are close to independent and the standard errors are then usable as such.
     """
-    import lmfit
+    import lmfit  # heavy: loaded when a fit runs
 
     if model not in CDFS:
         raise InputError("unknown PSD model", field="model", expected=", ".join(MODELS), got=model)

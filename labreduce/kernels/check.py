@@ -347,7 +347,7 @@ def schema_problems(doc: Any) -> list[Problem]:
     """Problems found by validating ``doc`` against the shipped JSON schema (empty when ``jsonschema`` is not
     installed; :func:`check` covers everything the schema says and more)."""
     try:
-        import jsonschema
+        import jsonschema  # loaded only when a kernel file is validated
     except ImportError:  # optional: the schema is for other people's tools
         return []
     schema = schema_document()

@@ -239,7 +239,7 @@ class PBMResult:
         import matplotlib  # heavy: loaded only when figures are drawn
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # heavy: loaded only when a figure is drawn
 
         ts = self.time_series()
         figs = {}

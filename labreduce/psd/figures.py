@@ -11,7 +11,7 @@ def _pyplot():
     import matplotlib  # heavy optional plotting dependency, loaded only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy: loaded only when a figure is drawn
 
     return plt
 

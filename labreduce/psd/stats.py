@@ -90,7 +90,7 @@ def _pchip_log_cumulative(psd: PSD):
 
 @functools.lru_cache(maxsize=64)
 def _pchip_cached(edges: bytes, fractions: bytes):
-    from scipy.interpolate import PchipInterpolator
+    from scipy.interpolate import PchipInterpolator  # heavy: loaded on first use
 
     e = np.frombuffer(edges, float)
     Q = np.concatenate([[0.0], np.cumsum(np.frombuffer(fractions, float))])

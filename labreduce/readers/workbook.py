@@ -187,7 +187,7 @@ class _UncachedFormula(str):
 
 def _mark_uncached_formulas(path: Path, sheets: dict) -> None:
     """Blank cached values may be formulas never computed: read the formulas (as text, never evaluated)."""
-    import openpyxl
+    import openpyxl  # heavy: loaded only when a workbook is read
 
     wb = openpyxl.load_workbook(path, read_only=True, data_only=False, keep_links=False)
     try:
@@ -551,7 +551,7 @@ def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
     """Write the blank data-entry workbook for ``schema``: an instructions sheet, then one sheet per table."""
     import openpyxl  # heavy optional dependency, loaded only when a template is written
     from openpyxl.styles import Font, PatternFill
-    from openpyxl.comments import Comment
+    from openpyxl.comments import Comment  # heavy: loaded only when a workbook is read
 
     wb = openpyxl.Workbook()
     ws = wb.active

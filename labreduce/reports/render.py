@@ -20,7 +20,6 @@ from pathlib import Path
 
 import matplotlib
 import matplotlib.pyplot as plt
-from fpdf import FPDF
 
 from labreduce import __version__
 from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
@@ -88,6 +87,8 @@ def new_pdf(title: str, footer: str | None = None):
 
     ``footer`` is template text with ``{version}``, ``{title}`` and ``{page}`` placeholders.
     """
+    from fpdf import FPDF  # heavy (fontTools, cryptography): loaded when a PDF is written, not by every command
+
     footer = footer or "labreduce {version} · {title} · page {page}"
 
     class _PDF(FPDF):

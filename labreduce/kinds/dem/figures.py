@@ -9,7 +9,7 @@ def _plt():
     import matplotlib  # heavy optional plotting dependency, loaded only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy: loaded only when a figure is drawn
 
     return plt
 

@@ -146,7 +146,7 @@ def figure_validation_psd(v):
     import matplotlib  # heavy: loaded when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy: loaded only when a figure is drawn
 
     e = v.edges_um[1:]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
