@@ -12,15 +12,26 @@ os.environ.setdefault("LABREDUCE_NO_PROGRESS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
+SHARED_DATA = SHARED / "data"
 RAW = ROOT / "raw_data"
+
+#: the one reason a real-data test skips: a clone from a public host has no ../shared beside it
+SHARED_MISSING = f"the real-data corpus {SHARED_DATA} is not beside this checkout (a public clone has none)"
+#: marker for tests that read ../shared/data; under CI a missing corpus stops the run (pytest_configure)
+need_shared = pytest.mark.skipif(not SHARED_DATA.is_dir(), reason=SHARED_MISSING)
+
+
+def pytest_configure(config):
+    # CI places ../shared beside the clone: there its absence is a failure, never a silent skip
+    if os.environ.get("CI", "").lower() == "true" and not SHARED_DATA.is_dir():
+        raise pytest.UsageError(f"CI=true, but {SHARED_MISSING}: the corpus tests would be skipped")
 
 
 @pytest.fixture
 def shared_data() -> Path:
-    d = SHARED / "data"
-    if not d.is_dir():
-        pytest.fail(f"the shared test corpus is missing: {d} (CI places ../shared beside the checkout)")
-    return d
+    if not SHARED_DATA.is_dir():
+        pytest.skip(SHARED_MISSING)
+    return SHARED_DATA
 
 
 @pytest.fixture

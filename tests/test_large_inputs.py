@@ -17,7 +17,7 @@ import tracemalloc
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, need_shared
 from labreduce.core.errors import InputError
 
 _spec = importlib.util.spec_from_file_location("large_inputs", ROOT / "benchmarks" / "large_inputs.py")
@@ -62,6 +62,7 @@ def test_ten_year_weighing_log_reduces_or_is_refused(weighing_log):
         pass
 
 
+@need_shared  # the large file is built from a real Mastersizer export's layout in ../shared/data
 def test_mastersizer_records_memory_is_linear(tmp_path):
     from labreduce.readers.psd import read_psd
 

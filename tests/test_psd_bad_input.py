@@ -1,7 +1,6 @@
 """Damaged and unknown PSD files give InputError and exit code 2 with a message saying what was expected.
 
 The damaged files are made from the real exports in ../shared/data (copied into tmp_path, then broken)."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,10 +8,10 @@ import pytest
 from labreduce.cli.main import main
 from labreduce.core.errors import InputError
 from labreduce.readers.psd import read_psd
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-PSD_DIR = DATA / "psd_exports"
-pytestmark = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
+PSD_DIR = SHARED_DATA / "psd_exports"
+pytestmark = need_shared
 
 MALVERN = PSD_DIR / "paddy-r__PSD-Analyser__example1.csv"
 XLE = PSD_DIR / "SKLEC-LAOLee__GS-Package__1_xc_min.xle"
@@ -183,7 +182,7 @@ def test_multisizer_shifted_rows(tmp_path, capsys):
 def _all_real_files():
     if not PSD_DIR.is_dir():
         return []
-    return sorted([p for p in PSD_DIR.iterdir() if p.name != "SOURCES.md"] + list((DATA / "sieve").glob("*.csv")))
+    return sorted([p for p in PSD_DIR.iterdir() if p.name != "SOURCES.md"] + list((SHARED_DATA / "sieve").glob("*.csv")))
 
 
 @pytest.mark.parametrize("src", _all_real_files(), ids=lambda p: p.name[:40])
@@ -209,6 +208,6 @@ def test_damaged_copies_never_crash(tmp_path, src):
 
 def test_fit_with_too_few_classes(capsys):
     # three sieve classes leave two cumulative points inside 0.5-99.5 %: no model can be fitted
-    rc = main(["psd", "fit", str(DATA / "sieve" / "HannahBuckland__SwanseaCoulterLPS__sieve_data.csv")])
+    rc = main(["psd", "fit", str(SHARED_DATA / "sieve" / "HannahBuckland__SwanseaCoulterLPS__sieve_data.csv")])
     err = capsys.readouterr().err
     assert rc == 2 and "no model could be fitted" in err and ">= 3 class edges" in err

@@ -1,6 +1,5 @@
 """`labreduce psd ...` through labreduce.cli.main.main."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,17 +9,16 @@ from labreduce.core.io import write_csv
 from labreduce.readers.psd import read_psd
 from labreduce.psd.debris import THESIS_BETAS, debris_psd
 from labreduce.psd.distribution import PSD
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-PSD_DIR = DATA / "psd_exports"
-need_data = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
+PSD_DIR = SHARED_DATA / "psd_exports"
 
 
 def _json(capsys):
     return json.loads(capsys.readouterr().out)
 
 
-@need_data
+@need_shared
 def test_stats_json_shape_and_reported(capsys):
     files = [PSD_DIR / "paddy-r__PSD-Analyser__HO16.csv", PSD_DIR / "HannahBuckland__SwanseaCoulterLPS__MZTEST02_MZPB_03.$ls",
              PSD_DIR / "acebulsk__cariboo-lake__GS_ekmantest_Oct10.csv"]
@@ -39,7 +37,7 @@ def test_stats_json_shape_and_reported(capsys):
     assert len(ms3) == 56 and ms3[0]["dv50_um"] is None and ms3[0]["reported"]["dx50_um"] == 12.0
 
 
-@need_data
+@need_shared
 def test_stats_reports_reader_flags(capsys):
     f = PSD_DIR / "paddy-r__PSD-Analyser__mixed_honite_from_sorby_column.xlsx"
     assert main(["psd", "stats", str(f), "--json"]) == 0
@@ -48,7 +46,7 @@ def test_stats_reports_reader_flags(capsys):
     assert [fl["kind"] for fl in doc["flags"]] == ["skipped", "skipped"] and "s16" in doc["flags"][0]["message"]
 
 
-@need_data
+@need_shared
 def test_stats_text_output(capsys):
     assert main(["psd", "stats", str(PSD_DIR / "masseygeo__GrainPy__FS21_001.xlsx")]) == 0
     out = capsys.readouterr().out
@@ -100,16 +98,16 @@ def test_deconvolve_beta_cli(tmp_path, capsys):
     assert errors(check_kernel(k)) == []
 
 
-@need_data
+@need_shared
 def test_plot_writes_png(tmp_path, capsys):
     out = tmp_path / "psd.png"
     assert main(["psd", "plot", str(PSD_DIR / "paddy-r__PSD-Analyser__HO16.csv"),
-                 str(DATA / "sieve" / "sthanhe__ParticleDispersion__particleSize_GRANUSIL7020.csv"), "-o",
+                 str(SHARED_DATA / "sieve" / "sthanhe__ParticleDispersion__particleSize_GRANUSIL7020.csv"), "-o",
                  str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@need_data
+@need_shared
 def test_replicates_table_2_3_format(capsys):
     f = PSD_DIR / "paddy-r__PSD-Analyser__example2.xlsx"
     assert main(["psd", "stats", str(f), "--replicates", "--interpolation", "linear", "--json"]) == 0

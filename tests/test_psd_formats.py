@@ -7,10 +7,9 @@ import pytest
 
 from labreduce.readers.psd import read_psd, sniff
 from labreduce.psd import stats as S
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-PSD_DIR = DATA / "psd_exports"
-need_data = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
+PSD_DIR = SHARED_DATA / "psd_exports"
 MALVERN = PSD_DIR / "paddy-r__PSD-Analyser__example1.csv"
 
 
@@ -28,7 +27,7 @@ def _rewrite(src: Path, dest: Path, delimiter: str, decimal: str, encoding: str)
     return dest
 
 
-@need_data
+@need_shared
 @pytest.mark.parametrize("delimiter,decimal,encoding", [("\t", ".", "utf-16"), (";", ",", "cp1252"),
                                                          ("\t", ",", "utf-8-sig"), (",", ".", "utf-16")])
 def test_mastersizer_csv_variants(tmp_path, delimiter, decimal, encoding):

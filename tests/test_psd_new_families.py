@@ -11,12 +11,11 @@ from labreduce.core.errors import InputError
 from labreduce.psd import stats as S
 from labreduce.readers.psd import READERS, bed_psd_classes, read_psd, sniff
 from labreduce.readers.psd.multisizer4 import diameter_from_volume
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-HORIBA = DATA / "psd_exports" / "meerestier__laserdiffraktometrie_korngroessen__all_quillow_samples.txt"
-M4 = DATA / "psd_exports" / "DarioMiroli__Multisizer_Analyser__BEADS_1.54um_Diameter_PBS_05.#m4.XLS"
-LONG = DATA / "sieve" / "Gavin987__grainsizeR__grain.long.csv"
-real = pytest.mark.skipif(not HORIBA.is_file(), reason="shared data folder not present")
+HORIBA = SHARED_DATA / "psd_exports" / "meerestier__laserdiffraktometrie_korngroessen__all_quillow_samples.txt"
+M4 = SHARED_DATA / "psd_exports" / "DarioMiroli__Multisizer_Analyser__BEADS_1.54um_Diameter_PBS_05.#m4.XLS"
+LONG = SHARED_DATA / "sieve" / "Gavin987__grainsizeR__grain.long.csv"
 
 
 def _lognormal_percent(edges_um, median_um=120.0, sigma_g=2.2):
@@ -28,7 +27,7 @@ def _lognormal_percent(edges_um, median_um=120.0, sigma_g=2.2):
 
 # ------------------------------------------------------------------------------------------------ Horiba
 
-@real
+@need_shared
 def test_horiba_reported_statistics_record_1():
     d = read_psd(HORIBA)
     assert d.meta["format"] == "horiba_la950" and len(d.records) == 736
@@ -47,7 +46,7 @@ def test_horiba_reported_statistics_record_1():
     assert pc[90] == pytest.approx(rep["d90_um"], rel=1e-2)
 
 
-@real
+@need_shared
 def test_horiba_every_record_matches_its_own_statistics():
     d = read_psd(HORIBA)
     for p in d.distributions()[::37]:
@@ -128,7 +127,7 @@ def test_horiba_damaged_rows_are_located(tmp_path):
 
 # ------------------------------------------------------------------------------------------- Multisizer 4e
 
-@real
+@need_shared
 def test_multisizer4_counts_give_a_number_distribution():
     d = read_psd(M4)
     rec = d.records[0]
@@ -141,7 +140,7 @@ def test_multisizer4_counts_give_a_number_distribution():
     assert rec["total_count"] == pytest.approx(rec["number"], rel=1.5e-3)
 
 
-@real
+@need_shared
 def test_multisizer4_reported_statistics():
     """Statistics are printed on the volume axis (um^3): the mean particle volume within 0.5 %, d10/d50/d90 as
     diameters within 1 % (the volume -> diameter map is monotone, so a percentile maps exactly). The printed S.D.
@@ -195,7 +194,7 @@ def test_multisizer4_truncated_is_refused(tmp_path):
 
 # ------------------------------------------------------------------------------- grainsizeR long sieve table
 
-@real
+@need_shared
 def test_long_sieve_table_samples_and_folk_ward():
     d = read_psd(LONG)
     assert d.meta["format"] == "sieve_long" and len(d.records) == 30

@@ -6,10 +6,10 @@ import pytest
 
 from labreduce.readers.psd import READERS, read_psd, sniff
 from labreduce.psd import stats as S
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-PSD_DIR = DATA / "psd_exports"
-SIEVE_DIR = DATA / "sieve"
+PSD_DIR = SHARED_DATA / "psd_exports"
+SIEVE_DIR = SHARED_DATA / "sieve"
 
 EXPECTED_FORMAT = {
     "paddy-r__PSD-Analyser__example1.csv": "mastersizer_csv",
@@ -34,7 +34,7 @@ SIEVE_FORMAT = {
     "sthanhe__ParticleDispersion__particleSize_GRANUSIL7020.csv": "sieve",
 }
 
-pytestmark = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
+pytestmark = need_shared
 
 
 def test_every_export_is_known_and_sniffed_by_content():

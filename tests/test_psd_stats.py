@@ -1,6 +1,5 @@
 """Statistics: agreement with what each instrument reported (tolerances from psd_exports/SOURCES.md), with
 `fluids` on the same discretised distributions, and analytic/round-trip properties."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,16 +9,15 @@ from hypothesis import strategies as st
 from labreduce.readers.psd import read_psd
 from labreduce.psd import stats as S
 from labreduce.psd.distribution import PSD, cumulative_at, rebin, truncate
+from conftest import SHARED_DATA, need_shared
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-PSD_DIR = DATA / "psd_exports"
-need_data = pytest.mark.skipif(not PSD_DIR.is_dir(), reason="shared data folder not present")
+PSD_DIR = SHARED_DATA / "psd_exports"
 
 MALVERN = ["paddy-r__PSD-Analyser__example1.csv", "paddy-r__PSD-Analyser__HO16.csv",
            "paddy-r__PSD-Analyser__example2.xlsx", "paddy-r__PSD-Analyser__mixed_honite_from_sorby_column.xlsx"]
 
 
-@need_data
+@need_shared
 @pytest.mark.parametrize("name", MALVERN)
 def test_mastersizer_moment_means_and_percentiles(name):
     """Moment means within 0.1 %, percentiles within 1 % (SOURCES.md §1-2), for every record in the file."""
@@ -33,7 +31,7 @@ def test_mastersizer_moment_means_and_percentiles(name):
             assert pc[k] == pytest.approx(rep[f"dv{k}_um"], rel=1e-2), (p.name, k)
 
 
-@need_data
+@need_shared
 @pytest.mark.parametrize("name", MALVERN[2:])
 def test_mastersizer_ssa_is_6_over_d32_at_unit_density(name):
     # SOURCES.md: for these files SSA (m²/g) = 6/(D32 · 1 g/cm³); printed to 3 significant figures
@@ -45,7 +43,7 @@ def test_mastersizer_ssa_is_6_over_d32_at_unit_density(name):
         assert abs(ours - rep) <= 1e-3 * rep + 0.5 * 10 ** (np.floor(np.log10(rep)) - 2), (p.name, ours, rep)
 
 
-@need_data
+@need_shared
 def test_ls230_exact_pair():
     """LS 230 run file: moments and linear-in-µm percentiles within 1e-4 of [SizeStats] (SOURCES.md §7)."""
     d = read_psd(PSD_DIR / "HannahBuckland__SwanseaCoulterLPS__MZTEST02_MZPB_03.$ls")
@@ -72,7 +70,7 @@ def test_ls230_exact_pair():
     assert abs(S.percentile(p, 10, "log") / rep["d10_um"] - 1) > 1e-4
 
 
-@need_data
+@need_shared
 def test_camsizer_percentiles_and_folk_ward_match_gs_package():
     """CAMSIZER .xle: Q3 interpolated linearly in µm reproduces GS-Package d05..d95 and Folk & Ward
     (SOURCES.md §4); the instrument's own x(Q3) within 1 %."""
@@ -118,7 +116,7 @@ def _real_distributions():
     return out
 
 
-@need_data
+@need_shared
 @pytest.mark.parametrize("p", _real_distributions(), ids=lambda p: f"{p.name}-{p.basis}")
 def test_moment_means_agree_with_fluids(p):
     # fluids rejects a 0 lower edge for ln; CAMSIZER starts at 0 µm: drop that (empty) class for both
