@@ -14,6 +14,12 @@ so a specific signature can pre-empt a generic one), the instrument software's n
 :func:`sniff` asks the members of a family in priority order; a file matching none is an :class:`InputError`
 listing every signature looked for, so the list in the message is never out of step with the code.
 
+A file that is *almost* a known layout is not "unknown": each reader declares the ``marks`` of its layout (short
+texts its files always hold, e.g. ``'UnderSize(%)'``). When no sniff test accepts a file, :func:`resemblance`
+scores every reader by the share of its marks the file holds; the best partial match (at least
+:data:`MIN_MARKS` marks and :data:`MIN_MARK_SHARE` of them) is named in the error with the marks that are missing, and its read
+function is asked to read the file anyway so that its own message says what is malformed and on which row.
+
 ``labreduce.readers`` imports every reader module on import, so the registry is complete once any reader is
 importable; adding a reader is writing its module (and its test), nothing else.
 """
@@ -32,6 +38,11 @@ PERCENTILE_CONVENTIONS = ("linear", "log", "pchip")
 
 #: How many leading lines of a text file the sniff tests see.
 SNIFF_LINES = 80
+
+#: A file "resembles" a layout when it holds at least this many of the layout's marks and at least
+#: :data:`MIN_MARK_SHARE` of them (a header cut before its table still holds most of its statistics names).
+MIN_MARKS = 2
+MIN_MARK_SHARE = 0.4
 
 
 @dataclass
@@ -102,6 +113,8 @@ class Reader:
         The instrument software's native percentile interpolation (one of :data:`PERCENTILE_CONVENTIONS`).
     binary : bool
         The sniff test reads a zip workbook (only asked about zip files; text readers are not).
+    marks : tuple of str
+        Texts (case-insensitive) every file of the layout holds: what :func:`resemblance` scores a near miss by.
     """
 
     name: str
@@ -112,13 +125,14 @@ class Reader:
     signature: str
     percentiles: str = "linear"
     binary: bool = False
+    marks: tuple[str, ...] = ()
 
 
 _READERS: dict[str, Reader] = {}
 
 
 def register(name: str, *, family: str, priority: int, signature: str, sniff: Callable[[Sample], bool] | None,
-             percentiles: str = "linear", binary: bool = False):
+             percentiles: str = "linear", binary: bool = False, marks: tuple[str, ...] = ()):
     """Decorator: register the decorated read function as reader ``name`` (see :class:`Reader`)."""
     if percentiles not in PERCENTILE_CONVENTIONS:
         raise ValueError(f"reader {name}: percentiles must be one of {PERCENTILE_CONVENTIONS}")
@@ -127,7 +141,8 @@ def register(name: str, *, family: str, priority: int, signature: str, sniff: Ca
         old = _READERS.get(name)
         if old is not None and old.read.__qualname__ != read.__qualname__:
             raise ValueError(f"reader name {name!r} registered twice ({old.read.__module__}, {read.__module__})")
-        _READERS[name] = Reader(name, family, read, sniff, priority, signature, percentiles, binary)
+        _READERS[name] = Reader(name, family, read, sniff, priority, signature, percentiles, binary,
+                                tuple(marks))
         return read
 
     return deco
@@ -162,6 +177,55 @@ def _unknown(path, family: str, why: str) -> InputError:
     return InputError(why, file=path, expected="one of: " + "; ".join(signatures(family)))
 
 
+def resemblance(sample: Sample, family: str) -> list[tuple[float, Reader, list[str], list[str]]]:
+    """Readers of ``family`` whose layout ``sample`` partly matches, best first: (share of marks found,
+    reader, marks found, marks missing). Only readers with at least :data:`MIN_MARKS` marks found and at least
+    :data:`MIN_MARK_SHARE` of their marks are listed; zip workbooks are not scored (their text is not in the sample)."""
+    if sample.is_zip:
+        return []
+    try:
+        text = sample.joined.lower()
+    except InputError:
+        return []
+    out = []
+    for r in members(family):
+        if not r.marks or r.binary:
+            continue
+        found = [m for m in r.marks if m.lower() in text]
+        if len(found) >= MIN_MARKS and len(found) >= MIN_MARK_SHARE * len(r.marks):
+            out.append((len(found) / len(r.marks), r, found, [m for m in r.marks if m not in found]))
+    return sorted(out, key=lambda t: (-t[0], t[1].priority))
+
+
+def layout_label(r: Reader) -> str:
+    """How an error names a reader's layout: ``name (signature)``."""
+    return f"{r.name} ({r.signature})"
+
+
+def near_miss(path, sample: Sample, family: str) -> InputError | None:
+    """The error for a file that resembles a layout none of whose sniff tests accepted it (None if it resembles
+    none): names the layout, the marks missing and, when the reader itself fails on the file, what it found
+    malformed and where."""
+    best = resemblance(sample, family)
+    if not best:
+        return None
+    score, r, found, missing = best[0]
+    head = f"resembles the {layout_label(r)} layout ({len(found)} of {len(r.marks)} marks)"
+    detail = None
+    try:
+        r.read(path)
+    except InputError as e:  # the reader's own account: what is malformed, on which row
+        detail = e
+    except Exception as e:  # noqa: BLE001 - a near-miss may break a reader in any way; report, never trace
+        detail = InputError(f"the {r.name} reader fails on it ({type(e).__name__})")
+    miss = f"missing {', '.join(repr(m) for m in missing)}" if missing else "its signature test failed"
+    if detail is None:
+        return InputError(f"{head} but is not one: {miss}", file=path, expected=r.signature)
+    return InputError(f"{head} but is not one: {miss}; {detail.message}", file=path, sheet=detail.sheet,
+                      row=detail.row, column=detail.column, field=detail.field,
+                      expected=detail.expected or r.signature, got=detail.got)
+
+
 def match(sample: Sample, family: str) -> Reader | None:
     """The first of ``family``'s readers (by priority) whose sniff test accepts ``sample``, or None."""
     for r in members(family):
@@ -186,5 +250,8 @@ def sniff(path, family: str) -> str:
         raise InputError("empty file", file=path, expected="an instrument export or sieve table")
     r = match(sample, family)
     if r is None:
+        near = near_miss(path, sample, family)
+        if near is not None:
+            raise near
         raise _unknown(path, family, "unknown workbook layout" if sample.is_zip else "unknown file layout")
     return r.name

@@ -59,6 +59,7 @@ def _kv(lines: list[str]) -> dict[str, str]:
 
 
 @register("ls_run", family="psd", priority=30, percentiles="linear",
+          marks=("[common]", "Program=Beckman Coulter LS", "[#Bindiam]", "[#Binheight]", "[SizeStats]", "[end]"),
           signature="'[common]' + 'Program=Beckman Coulter LS' (LS .$ls run file)",
           sniff=lambda s: s.first == "[common]" and "Program=Beckman Coulter LS" in s.joined)
 def read_ls_run(path) -> PSDData:
@@ -139,13 +140,18 @@ _REPORT_STATS = {"mean": "mean_um", "median": "median_um", "mode": "mode_um", "s
 
 
 @register("ls_report", family="psd", priority=40, percentiles="linear",
+          marks=("LS\t", "File name:", "Optical model:", "Obscuration:", "Mean:", "Median:", "d10:", "% <"),
           signature="first line 'LS<TAB>...' (LS text report)",
           sniff=lambda s: bool(s.lines) and s.lines[0].startswith("LS\t"))
 def read_ls_report(path) -> PSDData:
     """Beckman Coulter LS tab-separated report (``LS<TAB>date`` first line, ``Mean:``/``Median:``...).
 
-    ``reported`` holds the statistics; ``pct_finer`` the "Size / % <" pairs. The "Particle Diameter / Volume
-    % <" table at the user sizes gives a coarse cumulative distribution (bounded by ``From``/``To``).
+    ``reported`` holds the statistics; ``pct_finer`` the "Size / % <" pairs. The distribution is the
+    ``Channel`` table (``Diff.`` volume % per channel, or ``Cum. <`` / ``Cum. >`` at the lower channel
+    diameters) when there is one, else the "Particle Diameter / Volume % <" table at the user sizes (a coarse
+    cumulative, bounded by ``From``/``To``). A report that prints no statistics but a volume table is read (the
+    statistics are then computed from the table, flagged ``coarse`` for the user-size table); one with neither
+    is an InputError saying so.
     """
     text, enc = T.read_text(path)
     lines = T.split_lines(text)
@@ -164,23 +170,60 @@ def read_ls_report(path) -> PSDData:
                     rep[key] = v
         elif len(r) >= 2 and r[0] in ("From", "To"):
             kv[r[0]] = r[1]
-    if "mean_um" not in rep:
-        raise InputError("LS report has no statistics block", file=path, expected="a 'Mean:' line")
-    # 'Size <TAB> % <' table: size -> % finer
-    pct_finer = {}
-    cum_sizes, cum_pct = [], []
-    ch_lower, ch_coarser = [], []  # the full channel table: lower channel diameter, cumulative % coarser
+    pct_finer, cum_sizes, cum_pct, channel = _report_tables(rows, path)
+    has_stats = bool(rep)
+    rep["pct_finer"] = pct_finer
+    flags: list[Flag] = []
+    if channel is not None:
+        edges, frac, note = _channel_distribution(channel, kv, path)
+        tables = [tidy_table(edges, frac, "q3", 1)]
+    elif cum_sizes:
+        tables = [_user_size_distribution(cum_sizes, cum_pct, kv, path)]
+        note = "distribution is the coarse '% <' table at user sizes"
+        if not has_stats:
+            flags.append(Flag("coarse", "distribution", f"no statistics in the report: they are computed from the "
+                              f"{len(cum_sizes)} user sizes of the '% <' table only (coarse)"))
+    elif not has_stats:
+        raise InputError("LS report carries neither statistics nor a volume table, so none can be given",
+                         file=path, expected="a 'Mean:' block, a 'Channel' table (Diff. / Cum. < / Cum. > volume %) "
+                                             "or a 'Particle Diameter / Volume % <' table")
+    else:
+        tables, note = [], "statistics only (no volume table in the report)"
+    if channel is not None and not has_stats:
+        note += "; the report prints no statistics: they are computed from this table"
+    name = " ".join(x for x in (kv.get("File ID", ""), kv.get("Sample ID", "")) if x) or Path(path).stem
+    meta = {"record": 1, "name": name, "operator": kv.get("Operator"), "date": rows[0][1] if len(rows[0]) > 1
+            else None, "file_name": kv.get("File name"), "instrument": kv.get("Instrument"),
+            "optical_model": kv.get("Optical model"), "obscuration_pct": T.optional_number(kv.get("Obscuration")),
+            "pids_obscuration_pct": T.optional_number(kv.get("PIDS Obscur")), "basis": "q3", "reported": rep,
+            "header": kv}
+    return PSDData(concat_tables(tables), {"format": "ls_report", "file": str(path), "encoding": enc,
+                                           "instrument": "Beckman Coulter LS", "records": [meta],
+                                           "note": note}, flags)
+
+
+#: Second cell of a ``Channel`` table header -> how its values give the class volume %.
+_CHANNEL_KINDS = {"Cum. >": "coarser", "Cum. <": "finer", "Diff.": "differential"}
+
+
+def _report_tables(rows, path):
+    """The tables of an LS report: ``Size / % <`` pairs, the ``Particle Diameter / Volume % <`` table at user
+    sizes and the ``Channel`` table ((kind, lower diameters, values) or None)."""
+    pct_finer, cum_sizes, cum_pct = {}, [], []
+    channel = None
     i = 0
     while i < len(rows):
         r = rows[i]
-        if r[:2] == ["Channel", "Cum. >"]:
+        if len(r) >= 2 and r[0] == "Channel" and r[1] in _CHANNEL_KINDS:
+            kind, lower, vals = _CHANNEL_KINDS[r[1]], [], []
             i += 1
             while i < len(rows) and not (rows[i] and T.is_number(rows[i][0])):
                 i += 1  # the 'Diameter / (Lower) / um' header lines
             while i < len(rows) and len(rows[i]) >= 2 and T.is_number(rows[i][0]):
-                ch_lower.append(T.number(rows[i][0], file=path, row=i + 1, what="a channel diameter in µm"))
-                ch_coarser.append(T.number(rows[i][1], file=path, row=i + 1, what="a cumulative % coarser"))
+                lower.append(T.number(rows[i][0], file=path, row=i + 1, what="a channel diameter in µm"))
+                vals.append(T.number(rows[i][1], file=path, row=i + 1, column=r[1], what="a volume %"))
                 i += 1
+            channel = (kind, lower, vals) if len(lower) >= 2 else channel
             continue
         if r[:2] == ["Size", "% <"]:
             i += 1
@@ -197,46 +240,56 @@ def read_ls_report(path) -> PSDData:
                 i += 1
             continue
         i += 1
-    rep["pct_finer"] = pct_finer
-    tables = []
-    note = "distribution is the coarse '% <' table at user sizes"
-    if len(ch_lower) >= 2:
-        top = T.optional_number(kv.get("To"))
-        lower = np.asarray(ch_lower)
-        G = np.asarray(ch_coarser)
-        if np.any(np.diff(lower) <= 0):
-            raise InputError("channel diameters do not increase", file=path, expected="increasing lower diameters")
-        if np.any(np.diff(G) > 1e-9):
+    return pct_finer, cum_sizes, cum_pct, channel
+
+
+def _channel_distribution(channel, kv, path):
+    """(edges, volume %, note) of a ``Channel`` table: lower channel diameters, the top edge from ``To`` (or one
+    channel ratio above the last), values cumulative coarser/finer at the lower diameters or per channel."""
+    kind, lower, vals = channel
+    lower, v = np.asarray(lower), np.asarray(vals)
+    if np.any(np.diff(lower) <= 0):
+        raise InputError("channel diameters do not increase", file=path, expected="increasing lower diameters")
+    top = T.optional_number(kv.get("To"))
+    hi = top if top is not None and top > lower[-1] else lower[-1] * lower[-1] / lower[-2]
+    edges = np.append(lower, hi)
+    ratios = lower[1:] / lower[:-1]
+    if hi / lower[-1] > 1.5 * ratios.max():
+        raise InputError(f"channel table ends at {lower[-1]:g} µm, far below 'To' {hi:g} µm: truncated?", file=path,
+                         expected="channels up to the top of the range", got=f"{len(lower)} channels")
+    if kind == "coarser":
+        if np.any(np.diff(v) > 1e-9):
             raise InputError("cumulative % > increases with size", file=path, expected="a non-increasing % >")
-        # the top edge: the report's 'To' size, or one channel ratio above the last lower diameter
-        hi = top if top is not None and top > lower[-1] else lower[-1] * lower[-1] / lower[-2]
-        edges = np.append(lower, hi)
-        frac = -np.diff(np.append(G, 0.0))
-        tables.append(tidy_table(edges, np.maximum(frac, 0.0), "q3", 1))
-        note = "distribution is the full channel table (Cum. > at the lower channel diameters)"
-    elif cum_sizes:
-        lo = T.optional_number(kv.get("From"))
-        top = T.optional_number(kv.get("To"))
-        sizes = np.asarray(cum_sizes)
-        Q = np.asarray(cum_pct)
-        if np.any(np.diff(Q) < -1e-9):
+        frac = -np.diff(np.append(v, 0.0))
+    elif kind == "finer":
+        if np.any(np.diff(v) < -1e-9):
             raise InputError("cumulative % < decreases with size", file=path, expected="a non-decreasing % <")
-        edges = np.concatenate([[lo if lo is not None else 0.0], sizes])
-        frac = np.diff(np.concatenate([[0.0], Q]))
-        if top is not None and top > edges[-1]:
-            edges = np.append(edges, top)
-            frac = np.append(frac, max(100.0 - Q[-1], 0.0))
-        keep = np.concatenate([[True], np.diff(edges) > 0])
-        tables.append(tidy_table(edges[keep], frac[keep[1:]], "q3", 1))
-    name = " ".join(x for x in (kv.get("File ID", ""), kv.get("Sample ID", "")) if x) or Path(path).stem
-    meta = {"record": 1, "name": name, "operator": kv.get("Operator"), "date": rows[0][1] if len(rows[0]) > 1
-            else None, "file_name": kv.get("File name"), "instrument": kv.get("Instrument"),
-            "optical_model": kv.get("Optical model"), "obscuration_pct": T.optional_number(kv.get("Obscuration")),
-            "pids_obscuration_pct": T.optional_number(kv.get("PIDS Obscur")), "basis": "q3", "reported": rep,
-            "header": kv}
-    return PSDData(concat_tables(tables), {"format": "ls_report", "file": str(path), "encoding": enc,
-                                           "instrument": "Beckman Coulter LS", "records": [meta],
-                                           "note": note})
+        frac = np.diff(np.append(v, 100.0))
+    else:
+        T.check_nonnegative(v, edges, file=path, where="Channel Diff. Volume %")
+        T.check_percent_sum(v, file=path, where="Channel Diff. Volume %", flags=[])
+        frac = v
+    if frac.sum() <= 0:
+        raise InputError("empty distribution", file=path, expected="a volume table with positive %")
+    return edges, np.maximum(frac, 0.0), f"distribution is the full channel table ({kind} volume % per channel)"
+
+
+def _user_size_distribution(cum_sizes, cum_pct, kv, path):
+    """The coarse distribution of the ``% <`` table at user sizes, from ``From`` to ``To``."""
+    lo = T.optional_number(kv.get("From"))
+    top = T.optional_number(kv.get("To"))
+    sizes = np.asarray(cum_sizes)
+    Q = np.asarray(cum_pct)
+    if np.any(np.diff(Q) < -1e-9):
+        raise InputError("cumulative % < decreases with size", file=path, expected="a non-decreasing % <")
+    edges = np.concatenate([[lo if lo is not None else 0.0], sizes])
+    frac = np.diff(np.concatenate([[0.0], Q]))
+    if top is not None and top > edges[-1]:
+        edges = np.append(edges, top)
+        frac = np.append(frac, max(100.0 - Q[-1], 0.0))
+    keep = np.concatenate([[True], np.diff(edges) > 0])
+    return tidy_table(edges[keep], frac[keep[1:]], "q3", 1)
+
 
 
 # ------------------------------------------------------------------------------------ LS .$av as XLSX
@@ -356,6 +409,7 @@ def read_ls_xlsx(path) -> PSDData:
 # ------------------------------------------------------------------------------------------ Multisizer 3
 
 @register("multisizer", family="psd", priority=50, percentiles="linear",
+          marks=("Multisizer", "Bin Number", "Bin Diameter", "Diff.", "Aperture diameter:", "Kd:", "Size bins:"),
           signature="first cell 'Multisizer ...' (Multisizer 3 #M3.CSV)",
           sniff=lambda s: s.first.lstrip('"').startswith("Multisizer"))
 def read_multisizer(path) -> PSDData:

@@ -1,6 +1,7 @@
 """Retsch/Microtrac CAMSIZER X2 ``.xle`` export (UTF-16 TSV; English or Chinese-locale labels).
 
-Layout: key<TAB>value lines (``x [µm] 当 Q3=10.0 %``, ``Mv3(x) [µm]``, ``SPAN3``, ``Sv [1/mm]``, ``RRSB: d' [µm]``,
+Layout: key<TAB>value lines (``x [µm] 当 Q3=10.0 %`` or in English ``x [µm] at Q3 = 10.0 %``,
+``Q3 [%] at x = 1000.00 µm``, shape means ``Mean value SPHT3`` / ``平均值 SPHT3``, ``Mv3(x) [µm]``, ``SPAN3``, ``Sv [1/mm]``, ``RRSB: d' [µm]``,
 ``x(Q3=5.00 %) [µm] =`` ...), then a size table whose header row has two size cells (class lower / upper, e.g.
 ``径级 | [µm]`` or ``Size class | [µm]``) and ``p3 [%]``, ``Q3 [%]``, ``p0 [%]`` ... columns (p = % in class,
 Q = cumulative % undersize at the upper edge), then a "Shape class" table (ignored).
@@ -17,9 +18,13 @@ from labreduce.readers import text as T
 from labreduce.readers.registry import register
 from labreduce.psd.distribution import PSDData, concat_tables, edges_from_classes, tidy_table
 
+#: "at" in the labels: English ``at``, Chinese-locale ``当``.
+_AT = r"(?:at|当)"
+
 _KEYS = [
-    (r"^x\(q3=([\d.]+) ?%\) ?\[µm\]", "x{}_um"),
-    (r"^x \[µm\] .*q3=([\d.]+) ?%", "x{}_um"),
+    (r"^x ?\(q3 ?= ?([\d.]+) ?%\) ?\[µm\]", "x{}_um"),
+    (r"^x \[µm\] .*q3 ?= ?([\d.]+) ?%", "x{}_um"),
+    (r"^q3 \[%\] " + _AT + r" x ?= ?([\d.]+) ?µm", "q3_at_{}um_pct"),
     (r"^mv3\(x\) \[µm\]$", "mv3_um"),
     (r"^sigma3\(x\) \[µm\]$", "sigma3_um"),
     (r"^span3$", "span"),
@@ -30,6 +35,8 @@ _KEYS = [
     (r"^ma \[µm\]$", "ma_um"),
     (r"^cv$", "cv"),
 ]
+#: Shape means: English ``Mean value SPHT3``, Chinese-locale ``平均值 SPHT3`` -> ``shape_means['SPHT3']``.
+_SHAPE_MEAN = re.compile(r"^(?:mean value|mean|平均值)\s+(?P<name>\S+)$", re.IGNORECASE)
 
 
 def _fmt_pct(s: str) -> str:
@@ -38,6 +45,7 @@ def _fmt_pct(s: str) -> str:
 
 
 @register("camsizer_xle", family="psd", priority=80, percentiles="linear",
+          marks=("p3 [%]", "Q3 [%]", "q3 [%/", "p0 [%]", "Q0 [%]", "SPAN3", "Mv3"),
           signature="'p3 [%]' + 'Q3 [%]' size table (CAMSIZER X2 .xle)",
           sniff=lambda s: "p3 [%]" in s.joined and "Q3 [%]" in s.joined)
 def read_camsizer_xle(path) -> PSDData:
@@ -48,7 +56,7 @@ def read_camsizer_xle(path) -> PSDData:
     head = None
     for i, r in enumerate(rows):
         n = [T.norm_header(c) for c in r]
-        if "p3 [%]" in n and "q3 [%]" in n and len(n) > 2 and n[1] in ("[µm]", "[um]", "[mm]"):
+        if "p3 [%]" in n and "q3 [%]" in n and len(n) > 2 and n[1] in ("[µm]", "[um]", "[mm]", "[μm]"):
             head = i
             break
     if head is None:
@@ -67,6 +75,10 @@ def read_camsizer_xle(path) -> PSDData:
         if v_all is not None:
             header[r[0]] = v_all  # every numeric line as printed (shape means, p3 ranges, ...)
         k = T.norm_header(r[0])
+        shape = _SHAPE_MEAN.match(r[0].strip())
+        if shape and v_all is not None:
+            reported.setdefault("shape_means", {})[shape.group("name")] = v_all
+            continue
         for pat, key in _KEYS:
             m = re.search(pat, k)
             if m:

@@ -105,7 +105,23 @@ def _record(cells, names, j0, scale, *, file, row, decimal, flags):
     return rec, edges, frac
 
 
+def _check_complete(cells, j0: int, n_first: int | None, *, file, row: int) -> int:
+    """The number of class cells of a row from ``j0``; a row cut inside a triple, or holding fewer classes
+    than the first record (a truncated file), is an InputError naming the row."""
+    n = 0
+    while j0 + n < len(cells) and cells[j0 + n].strip():
+        n += 1
+    if n % 3:
+        raise InputError(f"row ends inside a class triple ({n} class cells, not a multiple of 3): truncated file?",
+                         file=file, row=row, expected="(diameter, q %, undersize %) triples to the last class")
+    if n_first is not None and n < n_first:
+        raise InputError(f"row ends after {n // 3} of {n_first // 3} classes: truncated file?", file=file, row=row,
+                         expected=f"{n_first // 3} (diameter, q %, undersize %) triples as in the first record")
+    return n if n_first is None else n_first
+
+
 @register("horiba_la950", family="psd", priority=95, percentiles="log", sniff=_is_horiba,
+          marks=("Diameter(", "q(%)", "UnderSize(%)", "Median Size", "Mean Size", "Std.Dev.", "Distribution Base"),
           signature="'Diameter(µm) | q(%) | UnderSize(%)' columns (Horiba LA-950/960 export)")
 def read_horiba(path) -> PSDData:
     """Read a Horiba LA-950/960 export: one record per data row (see the module docstring for the layout)."""
@@ -120,10 +136,12 @@ def read_horiba(path) -> PSDData:
         raise InputError("unknown size unit", file=path, row=h + 1, column=rows[h][j0], expected="µm, nm or mm")
     flags: list[Flag] = []
     tables, records = [], []
+    n_first = None
     for i in range(h + 1, len(rows)):
         cells = rows[i]
         if not any(c.strip() for c in cells):
             continue
+        n_first = _check_complete(cells, j0, n_first, file=path, row=i + 1)
         rec, edges, frac = _record(cells, names, j0, scale, file=path, row=i + 1, decimal=dec, flags=flags)
         rec["record"] = len(records) + 1
         rec.setdefault("name", f"row {i + 1}")

@@ -237,6 +237,8 @@ def _tidy_many(records: list[tuple]) -> pd.DataFrame:
 
 
 @register("mastersizer_csv", family="psd", priority=60, percentiles="pchip",
+          marks=("Result Between User Sizes", "Sample Name", "SOP Name", "Measurement date and time",
+                 "Particle refractive index", "d (0.1)", "d (0.5)", "d (0.9)"),
           signature="xlsx/csv with a 'Result Between User Sizes' header (Malvern Mastersizer)",
           sniff=lambda s: any(RESULT_HEADER in ln.lower() for ln in s.lines[:3]))
 def read_mastersizer_csv(path) -> PSDData:
@@ -301,6 +303,7 @@ _RT_COLS = {
 
 
 @register("mastersizer_result_table", family="psd", priority=70, percentiles="pchip",
+          marks=("Record Number", "Sample Name", "Laser Obscuration", "Dx (10)", "Dx (50)", "Dx (90)"),
           signature="'Record Number' + 'Dx (50)' header (Mastersizer 3000 result table)",
           sniff=lambda s: "record number" in s.joined.lower()
           and re.search(r"dx ?\(\s*50\s*\)", s.joined.lower()) is not None)
@@ -365,6 +368,7 @@ def read_mastersizer_result_table(path) -> PSDData:
 # ---------------------------------------------------------------------------------- two-column export
 
 @register("mastersizer_size_classes", family="psd", priority=90, percentiles="pchip",
+          marks=("Size Classes", "Volume Density"),
           signature="'Size Classes' + 'Volume Density' header (Mastersizer two-column export)",
           sniff=lambda s: "size classes" in s.joined.lower() and "density" in s.joined.lower())
 def read_mastersizer_size_classes(path) -> PSDData:

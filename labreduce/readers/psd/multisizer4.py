@@ -1,4 +1,5 @@
-"""Beckman Coulter Multisizer 4e text export (``.#m4.XLS``: tab-delimited text despite the name).
+"""Beckman Coulter Multisizer 4/4e: the text export (``.#m4.XLS``: tab-delimited text despite the name) and the
+native ``.#m4`` run file (:func:`read_multisizer4_run`, at the end of this module).
 
 Layout (see docs/psd.md): ``Multisizer<TAB>date`` on the first line, ``key:<TAB>value`` lines (``Size bins``,
 ``Total pulses``, ``Coincidence corrected`` ...), a statistics block (``Mean:``, ``Median:``, ``S.D.:``, ``d10:``
@@ -25,6 +26,7 @@ import numpy as np
 from labreduce.core.errors import InputError
 from labreduce.psd.distribution import PSDData, tidy_table
 from labreduce.readers import text as T
+from labreduce.readers.psd.beckman import parse_ini_sections
 from labreduce.readers.registry import register
 
 _STATS = {"mean": "mean", "median": "median", "mode": "mode", "s.d.": "sd", "variance": "variance",
@@ -102,6 +104,7 @@ def _reported(kv: dict, axis: str) -> dict:
 
 
 @register("multisizer4", family="psd", priority=45, percentiles="linear", sniff=_is_multisizer4,
+          marks=("Multisizer\t", "Size bins:", "Total pulses:", "Bin Volume (Lower)", "Diff.", "Number"),
           signature="first line 'Multisizer<TAB>...' (Multisizer 4e .#m4 text export)")
 def read_multisizer4(path) -> PSDData:
     """Read a Multisizer 4e text export: the counts per bin as a number distribution on diameter edges."""
@@ -130,3 +133,114 @@ def read_multisizer4(path) -> PSDData:
     return PSDData(tidy_table(edges, counts, "q0", 1),
                    {"format": "multisizer4", "file": str(path), "encoding": enc, "delimiter": "\t",
                     "instrument": "Beckman Coulter Multisizer 4e", "records": [rec]})
+
+
+# ------------------------------------------------------------------------------- native .#m4 run file
+
+#: ``XScale`` codes of the Multisizer/LS run files: 70 a diameter axis (µm), 72 a volume axis (µm³).
+_XSCALE = {70: "diameter", 72: "volume"}
+_RUN_STATS = {"Mean": "mean", "Median": "median", "Mode": "mode", "SD": "sd", "Variance": "variance",
+              "D10": "d10", "D50": "d50", "D90": "d90"}
+_RUN_PLAIN = {"CV": "cv_pct", "Skew": "skewness", "Kurtosis": "kurtosis", "SampleSize": "sample_size"}
+
+
+def _is_m4_run(sample) -> bool:
+    return sample.first == "[common]" and "Program=Beckman Coulter Multisizer" in sample.joined
+
+
+def _ini_values(lines: list[str]) -> dict[str, str]:
+    return {k.strip(): v.strip() for k, v in (s.split("=", 1) for s in lines if "=" in s)}
+
+
+def _ini_numbers(sec: dict, name: str, file) -> np.ndarray:
+    out = []
+    for k, s in enumerate(x for x in sec[name] if x):
+        v = T.parse_number(s) if T.is_number(s) else None
+        if v is None:
+            raise InputError(f"not a number in [{name}]", file=file, field=name,
+                             expected="one number per line", got=f"line {k + 1}: {s[:30]}")
+        out.append(v)
+    return np.asarray(out, float)
+
+
+def _run_axis(stats: dict, sp: dict, d0: float, file) -> str:
+    """'volume' or 'diameter': the x-axis of the statistics, from ``XScale`` (70/72), else from ``MinSize``
+    compared with the first bin diameter (equal: diameter; equal to its sphere volume: volume)."""
+    for src in (stats, sp):
+        code = src.get("XScale", "").split(",")[0].strip()
+        if code.isdigit() and int(code) in _XSCALE:
+            return _XSCALE[int(code)]
+    lo = T.optional_number(stats.get("MinSize") or sp.get("MinSize"))
+    if lo is not None and abs(lo / d0 - 1) < 1e-3:
+        return "diameter"
+    if lo is not None and abs(lo / (math.pi / 6 * d0 ** 3) - 1) < 1e-3:
+        return "volume"
+    raise InputError("unknown x-axis scale of the statistics", file=file, field="SizeStats",
+                     expected="XScale=70 (diameter) or 72 (volume), or a MinSize matching the first bin",
+                     got=stats.get("XScale") or sp.get("XScale"))
+
+
+def _run_reported(stats: dict, pct_x: list, pct_y: list, axis: str) -> dict:
+    unit = "um3" if axis == "volume" else "um"
+    rep = {}
+    for k, name in _RUN_STATS.items():
+        v = T.optional_number(stats.get(k))
+        if v is None:
+            continue
+        rep[f"variance_{unit}^2" if name == "variance" else f"{name}_{unit}"] = v
+        if axis == "volume" and name in _PERCENTILES:
+            rep[f"{name}_um"] = float(diameter_from_volume(v))
+    for k, name in _RUN_PLAIN.items():
+        v = T.optional_number(stats.get(k))
+        if v is not None:
+            rep[name] = v
+    for p, y in zip(pct_x, pct_y):
+        if p > 0:  # -1 marks an unused slot
+            rep[f"x{p:g}_{unit}"] = float(y)
+    return rep
+
+
+@register("multisizer4_run", family="psd", priority=35, percentiles="linear", sniff=_is_m4_run,
+          marks=("[common]", "Program=Beckman Coulter Multisizer", "[#Bindiam]", "[#Binheight]", "[SizeStats]"),
+          signature="'[common]' + 'Program=Beckman Coulter Multisizer' (Multisizer 4/4e native .#m4 run file)")
+def read_multisizer4_run(path) -> PSDData:
+    """Read a native Multisizer 4/4e ``.#m4`` run file (the INI-like layout of the LS ``.$ls``).
+
+    ``[#Bindiam]`` holds the bin diameters in µm (lower edges, the last one the top of the range) and
+    ``[#Binheight]`` the counts per bin (one fewer, or as many with 0 on the top edge): a number distribution
+    (q0). ``[SizeStats]`` are on the volume axis (µm³) when ``XScale=72``, on the diameter axis when 70; they go
+    to ``reported`` with that unit in the key, percentiles also as volume-equivalent diameters.
+    """
+    text, enc = T.read_text(path)
+    sec = parse_ini_sections(T.split_lines(text))
+    if "common" not in sec or "#Bindiam" not in sec or "#Binheight" not in sec:
+        raise InputError("not a complete Multisizer run file", file=path,
+                         expected="sections [common], [#Bindiam] and [#Binheight]", got=sorted(sec)[:8])
+    diam, counts = _ini_numbers(sec, "#Bindiam", path), _ini_numbers(sec, "#Binheight", path)
+    if counts.size == diam.size and diam.size and counts[-1] == 0:
+        counts = counts[:-1]
+    if diam.size < 3 or counts.size != diam.size - 1:
+        raise InputError("[#Bindiam] and [#Binheight] do not pair up (truncated?)", file=path, field="#Binheight",
+                         expected="one count per bin: as many heights as diameters less the top edge",
+                         got=(int(diam.size), int(counts.size)))
+    if np.any(np.diff(diam) <= 0):
+        raise InputError("bin diameters are not increasing", file=path, field="#Bindiam", expected="ascending bins")
+    T.check_nonnegative(counts, diam, file=path, where="[#Binheight]")
+    if counts.sum() <= 0:
+        raise InputError("empty distribution (no counts)", file=path, field="#Binheight", expected="positive counts")
+    stats, sp = _ini_values(sec.get("SizeStats", [])), _ini_values(sec.get("SPsave0", []))
+    axis = _run_axis(stats, sp, float(diam[0]), path) if stats else "diameter"
+    pct_x = [v for v in (T.optional_number(s) for s in sec.get("SizePctX", [])) if v is not None]
+    pct_y = [v for v in (T.optional_number(s) for s in sec.get("SizePctY", [])) if v is not None]
+    common, sample, inst = (_ini_values(sec.get(k, [])) for k in ("common", "sample", "instrument"))
+    name = " ".join(x for x in (sample.get("GroupID", ""),) if x) or Path(path).stem
+    if sample.get("SampleID") and sample.get("SampleID") != sample.get("GroupID"):
+        name = f"{name} {sample['SampleID']}".strip()
+    rec = {"record": 1, "name": name, "basis": "q0", "x_axis": "volume_um3" if axis == "volume" else "diameter_um",
+           "total_count": float(counts.sum()), "file_name": common.get("Filename"),
+           "operator": common.get("Operator"), "date": inst.get("StartTime", "").split(None, 1)[-1] or None,
+           "aperture_um": T.optional_number(inst.get("Aperture")), "kd": T.optional_number(inst.get("Kd")),
+           "reported": _run_reported(stats, pct_x, pct_y, axis)}
+    return PSDData(tidy_table(diam, counts, "q0", 1),
+                   {"format": "multisizer4_run", "file": str(path), "encoding": enc,
+                    "instrument": "Beckman Coulter Multisizer 4", "records": [rec]})

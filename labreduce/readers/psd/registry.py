@@ -47,13 +47,19 @@ def read_psd(path, format: str | None = None) -> PSDData:
     fmt = format or sniff(path)
     if fmt not in READERS:
         raise InputError("unknown PSD format", file=path, expected=", ".join(READERS), got=fmt)
+    label = registry.layout_label(registry.get(fmt, FAMILY, file=path))
     try:
         data = READERS[fmt](path)
     except InputError as e:
-        raise e.located(file=str(path))
-    except (UnicodeDecodeError, IndexError, KeyError, StopIteration) as e:
+        # the layout the file was read as is named, so a near miss (truncated, a table missing) says which
+        # layout it resembled as well as what is malformed and where
+        if e.message.startswith("file not found"):
+            raise e.located(file=str(path))
+        raise InputError(f"read as {label}: {e.message}", file=e.file or str(path), sheet=e.sheet, row=e.row,
+                         column=e.column, field=e.field, expected=e.expected, got=e.got) from None
+    except (UnicodeDecodeError, IndexError, KeyError, StopIteration, ValueError, TypeError) as e:
         # a layout that matched the signature but broke the reader: damaged or shifted
-        raise InputError(f"damaged {fmt} file ({type(e).__name__})", file=path,
+        raise InputError(f"damaged file read as {label} ({type(e).__name__})", file=path,
                          expected=f"the complete {fmt} layout") from None
     data.meta.setdefault("format", fmt)
     # the reader's declared percentile convention travels with the data (psd.samples reads it for "auto")
