@@ -271,26 +271,76 @@ def coefficient_of_uniformity(psd: PSD, interpolation: str = "log") -> tuple[flo
     return d[60] / d[10], d[30] ** 2 / (d[60] * d[10])
 
 
-def modes(psd: PSD, min_relative_height: float = 0.05, refine: bool = False) -> list[float]:
-    """Mode sizes (µm), highest first: local maxima of the log-density q*_r = ΔQ / Δ ln x.
+#: A mode must rise above the lower of its two saddles (the lowest points between it and the nearest higher peak,
+#: or the range end, on each side: its topographic prominence) by this share of the highest peak.
+MODE_PROMINENCE = 0.10
+#: Before peaks are picked the log-density is smoothed by a Gaussian in ln x whose σ is this share of the ln-size
+#: range (counting noise of a Coulter counter's 256-400 bins makes dozens of 1-bin "peaks" otherwise).
+MODE_SMOOTHING = 0.01
 
-    By default a mode is the geometric centre of the class holding the maximum (the Beckman LS convention: the
-    LS 230 "Mode" 50.2242 µm is exactly that). With ``refine`` the maximum is interpolated by a parabola through
-    the three log-density points in ln x (a maximum at a range end stays the class centre). Peaks lower than
-    ``min_relative_height`` × the highest are dropped.
+
+def _smoothed(y: np.ndarray, x: np.ndarray, w: np.ndarray, share: float) -> np.ndarray:
+    """``y`` smoothed by a Gaussian of σ = share × (x range), weighted by the class widths ``w`` (in ln x)."""
+    span = float(x[-1] - x[0])
+    if share <= 0 or span <= 0 or y.size < 3:
+        return y
+    sigma = share * span
+    k = np.exp(-0.5 * ((x[:, None] - x[None, :]) / sigma) ** 2) * w[None, :]
+    return (k @ y) / k.sum(axis=1)
+
+
+def _prominent_peaks(y: np.ndarray, min_prominence: float) -> list[tuple[int, int, int]]:
+    """(peak, first, last index of its slopes) of the local maxima of ``y`` whose prominence is at least
+    ``min_prominence`` × max(y); the density is taken as 0 beyond both ends of the range."""
+    yp = np.concatenate([[0.0], y, [0.0]])
+    n, top = yp.size, float(np.max(y))
+    out = []
+    for i in range(1, n - 1):
+        if not (yp[i] > 0 and yp[i] >= yp[i - 1] and yp[i] > yp[i + 1]):
+            continue
+        j = i - 1
+        while j > 0 and yp[j] <= yp[i]:
+            j -= 1
+        k = i + 1
+        while k < n - 1 and yp[k] <= yp[i]:
+            k += 1
+        saddle = max(float(np.min(yp[j:i])), float(np.min(yp[i + 1:k + 1])))
+        if yp[i] - saddle < min_prominence * top:
+            continue
+        lo, hi = i, i  # the peak's own slopes: down to the nearest local minimum on each side
+        while lo > 1 and yp[lo - 1] <= yp[lo]:
+            lo -= 1
+        while hi < n - 2 and yp[hi + 1] <= yp[hi]:
+            hi += 1
+        out.append((i - 1, lo - 1, hi - 1))
+    return out
+
+
+def modes(psd: PSD, min_relative_height: float = 0.05, refine: bool = False,
+          min_prominence: float = MODE_PROMINENCE, smoothing: float = MODE_SMOOTHING) -> list[float]:
+    """Mode sizes (µm), highest first: the prominent maxima of the log-density q*_r = ΔQ / Δ ln x.
+
+    Peaks are picked on the log-density smoothed in ln x (σ = ``smoothing`` × the ln-size range,
+    :data:`MODE_SMOOTHING`) and kept when their topographic prominence is at least ``min_prominence`` × the
+    highest peak (:data:`MODE_PROMINENCE`) and their height at least ``min_relative_height`` × the highest.
+    Each kept peak is reported at the class of the unsmoothed maximum on its slopes: by default the
+    geometric centre of that class (the Beckman LS convention: the LS 230 "Mode" 50.2242 µm is exactly that);
+    with ``refine`` the maximum is interpolated by a parabola through the three log-density points in ln x (a
+    maximum at a range end stays the class centre). ``min_prominence=0, smoothing=0`` gives every local maximum.
     """
     y = psd.log_density()
     x = np.log(psd.centres("geometric"))
     n = y.size
     if n == 1:
         return [float(np.exp(x[0]))]
+    lo = np.where(psd.lo > 0, psd.lo, psd.hi / 2.0)
+    ys = _smoothed(y, x, np.log(psd.hi / lo), smoothing)
     peaks = []
-    for i in range(n):
-        left = y[i - 1] if i > 0 else -np.inf
-        right = y[i + 1] if i < n - 1 else -np.inf
-        if y[i] > 0 and y[i] >= left and y[i] > right:
+    for _, lb, rb in _prominent_peaks(ys, min_prominence):
+        i = lb + int(np.argmax(y[lb:rb + 1]))
+        if y[i] > 0 and i not in peaks:
             peaks.append(i)
-    top = max(y[i] for i in peaks) if peaks else 0.0
+    top = max((y[i] for i in peaks), default=0.0)
     out = []
     for i in sorted(peaks, key=lambda i: -y[i]):
         if y[i] < min_relative_height * top:
