@@ -231,3 +231,51 @@ WRITERS = {
 }
 FORMAT = {"horiba": "horiba_la950", "ms3000_csv": "mastersizer3000_csv", "camsizer_english": "camsizer_xle",
           "multisizer_run": "multisizer4_run", "ls_report_volume": "ls_report"}
+
+
+# ---------------------------------------------------------------------------------- sieve tables
+
+def folk_ward_phi(openings_mm, retained) -> dict:
+    """Folk & Ward (1957) as GRADISTAT / G2Sd compute it: cumulative % retained from the coarsest sieve at each
+    opening, φ_n (n % coarser) interpolated linearly in φ between openings; the pan (opening 0) holds the rest.
+    ``openings_mm`` coarse to fine (pan excluded), ``retained`` one mass per opening plus the pan's last."""
+    w = np.asarray(retained, float)
+    coarser = 100 * np.cumsum(w[:-1]) / w.sum()  # % coarser than each opening
+    ph_open = -np.log2(np.asarray(openings_mm, float))
+    # the top class is closed one sieve ratio above the top opening (docs/psd.md), where 0 % is coarser
+    top = ph_open[0] - (ph_open[1] - ph_open[0])
+    x = np.concatenate([[0.0], coarser])
+    y = np.concatenate([[top], ph_open])
+    ph = {n: float(np.interp(n, x, y)) for n in (5, 16, 25, 50, 75, 84, 95)}
+    mz = (ph[16] + ph[50] + ph[84]) / 3
+    sd = (ph[84] - ph[16]) / 4 + (ph[95] - ph[5]) / 6.6
+    sk = ((ph[16] + ph[84] - 2 * ph[50]) / (2 * (ph[84] - ph[16]))
+          + (ph[5] + ph[95] - 2 * ph[50]) / (2 * (ph[95] - ph[5])))
+    kg = (ph[95] - ph[5]) / (2.44 * (ph[75] - ph[25]))
+    return {"mean_phi": mz, "sorting_phi": sd, "skewness": sk, "kurtosis": kg}
+
+
+def write_sieve_wide(path, samples: dict, openings_mm, *, unit="mm", pan_label="<0.063"):
+    """A wide sieve table: one size column (``sieve_mm``, ``sieve_um`` or ``phi``), one column of retained
+    masses in g per sample, the pan last under ``pan_label``."""
+    head = {"mm": "sieve_mm", "um": "sieve_um", "phi": "phi"}[unit]
+    names = list(samples)
+    lines = [",".join([head] + [f"{n}_g" for n in names])]
+    for k, mm in enumerate(openings_mm):
+        size = {"mm": f"{mm:g}", "um": f"{1000 * mm:g}", "phi": f"{-math.log2(mm):g}"}[unit]
+        lines.append(",".join([size] + [f"{samples[n][k]:g}" for n in names]))
+    lines.append(",".join([pan_label] + [f"{samples[n][-1]:g}" for n in names]))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_sieve_long(path, samples: dict, openings_mm, *, percent=True, pan_label="pan"):
+    """A long table ``sample,size,proportion`` (size in mm), proportions in % (or masses), pan last."""
+    lines = ["sample,size,proportion"]
+    for n, w in samples.items():
+        w = np.asarray(w, float)
+        v = 100 * w / w.sum() if percent else w
+        lines += [f"{n},{mm:g},{x:.10g}" for mm, x in zip(openings_mm, v[:-1])]
+        lines.append(f"{n},{pan_label},{v[-1]:.10g}")
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,6 +1,7 @@
 """``labreduce psd``: statistics, model fits, deconvolution and plots of PSD files (any supported format).
 
-    labreduce psd stats FILE... [--json] [--interpolation auto|linear|log|pchip] [--replicates]
+    labreduce psd stats FILE|FOLDER... [--json] [--basis volume|number] [--interpolation auto|linear|log|pchip]
+                        [--replicates]
     labreduce psd fit FILE [--model ggs|rr|lognormal|auto] [--record N] [--json]
     labreduce psd deconvolve FILE [--kind lognormal|beta] [--max-components K] [--d-max UM] [--json]
     labreduce psd plot FILE... -o PNG
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from labreduce.cli.main import emit
+from labreduce.cli.main import emit, progress
 from labreduce.core.errors import InputError
 from labreduce.core.io import save_figure
 from labreduce.fits.mixture import deconvolve
@@ -22,13 +23,36 @@ from labreduce.psd.stats import require_distribution
 from labreduce.readers.psd import read_psd
 
 
-def sample_stats(path, interpolation="auto", centre="geometric", flags: list | None = None) -> list[dict]:
+def sample_stats(path, interpolation="auto", centre="geometric", flags: list | None = None,
+                 basis: str = "volume") -> list[dict]:
     """The ``samples`` entries of ``psd stats --json`` for one file (the reader's flags are appended to
     ``flags`` as dicts with the file name)."""
     data = read_psd(Path(path))
     if flags is not None:
         flags.extend({"file": str(path), **f.to_dict()} for f in data.flags)
-    return record_stats(data, str(path), interpolation, centre)
+    return record_stats(data, str(path), interpolation, centre, basis)
+
+
+def expand_inputs(paths) -> list[tuple[Path, bool]]:
+    """(file, from a folder) for every argument: a file as given, a folder as its files (sorted, not hidden,
+    not recursive). A file given by name that fails is an error; one found in a folder is skipped and listed."""
+    out = []
+    for a in paths:
+        p = Path(a)
+        if p.is_dir():
+            out.extend((f, True) for f in sorted(p.iterdir()) if f.is_file() and not f.name.startswith("."))
+        else:
+            out.append((p, False))
+    return out
+
+
+def _stats_line(s, pre: str) -> str:
+    head = f"{Path(s['file']).name[:40]:<40} {s['record']:>4} {str(s['name'])[:28]:<28} "
+    if s.get(f"{pre}50_um") is None:
+        dx = " ".join(f"{k}={v}" for k, v in s["reported"].items() if k.startswith("dx"))
+        return head + f"(statistics only) {dx}"
+    return head + (f"{s[f'{pre}10_um']:9.4g} {s[f'{pre}50_um']:9.4g} {s[f'{pre}90_um']:9.4g} {s['d32_um']:9.4g} "
+                   f"{s['d43_um']:9.4g} {s['span']:6.3f}")
 
 
 def psd_figure(paths):
@@ -42,30 +66,33 @@ def psd_figure(paths):
 
 
 def cmd_stats(args) -> int:
-    samples, flags = [], []
-    for f in args.files:
-        samples.extend(sample_stats(f, args.interpolation, args.centre, flags))
-    doc = {"samples": samples, "flags": flags}
+    samples, flags, skipped = [], [], []
+    inputs = expand_inputs(args.files)
+    for f, in_folder in progress(inputs, desc="reading", unit="file"):
+        try:
+            samples.extend(sample_stats(f, args.interpolation, args.centre, flags, args.basis))
+        except InputError as e:
+            if not in_folder:
+                raise
+            skipped.append({"file": str(f), "message": str(e)})
+    if not samples and skipped:
+        raise InputError("no file in the folder could be read as a PSD export", file=args.files[0],
+                         expected="instrument exports or sieve tables", got=f"{len(skipped)} files skipped")
+    doc = {"basis": args.basis, "samples": samples, "flags": flags, "skipped": skipped}
     if args.replicates:
         ps = []
-        for f in args.files:
+        for f in dict.fromkeys(s["file"] for s in samples):
             d = read_psd(Path(f))
             ps.extend(volume_basis(p) for p in d.distributions())
         interp = args.interpolation if args.interpolation != "auto" else "linear"
         tab = replicate_table(ps, interpolation=interp, centre=args.centre)
         doc["replicates"] = tab.to_dict(orient="records")
-    lines = [f"{'file':<40} {'rec':>4} {'name':<28} {'Dv10':>9} {'Dv50':>9} {'Dv90':>9} {'D[3,2]':>9} "
-             f"{'D[4,3]':>9} {'span':>6}  (µm)"]
-    for s in samples:
-        if s["dv50_um"] is None:
-            rep = s["reported"]
-            dx = " ".join(f"{k}={v}" for k, v in rep.items() if k.startswith("dx"))
-            lines.append(f"{Path(s['file']).name[:40]:<40} {s['record']:>4} {str(s['name'])[:28]:<28} "
-                         f"(statistics only) {dx}")
-            continue
-        lines.append(f"{Path(s['file']).name[:40]:<40} {s['record']:>4} {str(s['name'])[:28]:<28} "
-                     f"{s['dv10_um']:9.4g} {s['dv50_um']:9.4g} {s['dv90_um']:9.4g} {s['d32_um']:9.4g} "
-                     f"{s['d43_um']:9.4g} {s['span']:6.3f}")
+    pre = "dn" if args.basis == "number" else "dv"
+    P = pre.capitalize()
+    lines = [f"{'file':<40} {'rec':>4} {'name':<28} {P + '10':>9} {P + '50':>9} {P + '90':>9} {'D[3,2]':>9} "
+             f"{'D[4,3]':>9} {'span':>6}  (µm, {args.basis} basis)"]
+    lines += [_stats_line(s, pre) for s in samples]
+    lines += [f"[skipped] {Path(k['file']).name}: {k['message'][:150]}" for k in skipped]
     for fl in flags:
         lines.append(f"[{fl['kind']}] {Path(fl['file']).name}: {fl['where']}: {fl['message']}")
     if "replicates" in doc:
@@ -124,7 +151,12 @@ def _add_stats(sub) -> None:
     s = sub.add_parser("stats", help="statistics of every record of the files",
                        description="D10/D50/D90 (volume), D[3,2], D[4,3], span, modes, Folk & Ward ... per record, "
                                    "with the statistics the file itself reports under 'reported'.")
-    s.add_argument("files", nargs="+", metavar="FILE")
+    s.add_argument("files", nargs="+", metavar="FILE|FOLDER",
+                   help="exports, or folders whose every file is read (files that are no PSD export are skipped "
+                        "and listed)")
+    s.add_argument("--basis", default="volume", choices=["volume", "number"],
+                   help="basis of the statistics; a distribution on another basis is converted class by class "
+                        "(ISO 9276-1), e.g. Multisizer counts to volume (default volume)")
     s.add_argument("--interpolation", default="auto", choices=["auto", "linear", "log", "pchip"],
                    help="percentile interpolation (auto: the instrument family's own convention)")
     s.add_argument("--centre", default="geometric", choices=["geometric", "arithmetic", "e799"],

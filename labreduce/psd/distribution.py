@@ -55,6 +55,7 @@ class PSD:
     name: str = ""
     record: int = 1
     meta: dict = field(default_factory=dict)
+    _centres: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         e = np.asarray(self.edges_um, dtype=float)
@@ -99,7 +100,16 @@ class PSD:
 
         ``geometric`` √(lo·hi) (laser-diffraction convention, log-spaced classes), ``arithmetic`` (lo+hi)/2.
         Where a class starts at 0 (sieve pan) the geometric centre is undefined and the arithmetic one is used.
+        The result is cached per kind while ``edges_um`` is the same array (the statistics ask for it often).
         """
+        hit = self._centres.get(kind)
+        if hit is not None and hit[0] is self.edges_um:
+            return hit[1].copy()
+        c = self._centres_of(kind)
+        self._centres[kind] = (self.edges_um, c)
+        return c.copy()
+
+    def _centres_of(self, kind: str) -> np.ndarray:
         lo, hi = self.lo, self.hi
         arith = 0.5 * (lo + hi)
         if kind == "arithmetic":
@@ -165,14 +175,25 @@ class PSDData:
         if basis is None:
             bases = list(dict.fromkeys(t["basis"]))
             basis = "q3" if "q3" in bases else bases[0]
+        sel = t[t["basis"] == basis]
+        rec = sel["record"].to_numpy()
+        lo, hi = sel["size_lo_um"].to_numpy(float), sel["size_hi_um"].to_numpy(float)
+        frac = sel["fraction"].to_numpy(float)
+        if rec.size == 0:
+            return []
+        # numpy instead of a pandas groupby + sort per record: 500 records of a Horiba file were seconds
+        if rec.size > 1 and (np.any(np.diff(rec) < 0) or np.any((np.diff(rec) == 0) & (np.diff(lo) < 0))):
+            order = np.lexsort((lo, rec))
+            rec, lo, hi, frac = rec[order], lo[order], hi[order], frac[order]
+        metas = {r.get("record"): r for r in reversed(self.records)}
+        starts = np.flatnonzero(np.concatenate([[True], rec[1:] != rec[:-1]]))
         out = []
-        for rec, g in t[t["basis"] == basis].groupby("record", sort=True):
-            g = g.sort_values("size_lo_um")
-            edges = edges_from_classes(g["size_lo_um"].to_numpy(float), g["size_hi_um"].to_numpy(float),
-                                       file=self.meta.get("file"))
-            m = self.record_meta(int(rec))
+        for a, b in zip(starts, np.append(starts[1:], rec.size)):
+            r = int(rec[a])
+            edges = edges_from_classes(lo[a:b], hi[a:b], file=self.meta.get("file"))
+            m = metas.get(r, {"record": r})
             try:
-                out.append(PSD(edges, g["fraction"].to_numpy(float), basis, str(m.get("name", "")), int(rec), m))
+                out.append(PSD(edges, frac[a:b], basis, str(m.get("name", "")), r, m))
             except InputError as e:  # the PSD knows its record, not its file
                 raise e.located(file=self.meta.get("file")) from None
         return out
@@ -198,6 +219,21 @@ def tidy_table(edges_um, fractions, basis="q3", record=1) -> pd.DataFrame:
     s = f.sum()
     return pd.DataFrame({"size_lo_um": e[:-1], "size_hi_um": e[1:], "fraction": f / s if s > 0 else f,
                          "basis": basis, "record": int(record)})
+
+
+def tidy_many(records: list[tuple]) -> pd.DataFrame:
+    """One tidy table for many ``(edges, fractions, basis, record)`` tuples, built once (the same rows as
+    concat_tables of tidy_table; a DataFrame per record and a concat cost more than parsing a large export)."""
+    if not records:
+        return concat_tables([])
+    lo = np.concatenate([np.asarray(e, float)[:-1] for e, *_ in records])
+    hi = np.concatenate([np.asarray(e, float)[1:] for e, *_ in records])
+    frac = np.concatenate([np.asarray(v, float) / np.sum(v) if np.sum(v) > 0 else np.asarray(v, float)
+                           for _, v, *_ in records])
+    n = [len(v) for _, v, *_ in records]
+    basis = np.repeat(np.array([b for _, _, b, _ in records], dtype=object), n)
+    rec = np.repeat(np.array([int(r) for *_, r in records], dtype=np.int64), n)
+    return pd.DataFrame({"size_lo_um": lo, "size_hi_um": hi, "fraction": frac, "basis": basis, "record": rec})
 
 
 def concat_tables(tables: list[pd.DataFrame]) -> pd.DataFrame:

@@ -294,16 +294,14 @@ def _prominent_peaks(y: np.ndarray, min_prominence: float) -> list[tuple[int, in
     ``min_prominence`` × max(y); the density is taken as 0 beyond both ends of the range."""
     yp = np.concatenate([[0.0], y, [0.0]])
     n, top = yp.size, float(np.max(y))
+    mid = yp[1:-1]
+    cand = np.flatnonzero((mid > 0) & (mid >= yp[:-2]) & (mid > yp[2:])) + 1
     out = []
-    for i in range(1, n - 1):
-        if not (yp[i] > 0 and yp[i] >= yp[i - 1] and yp[i] > yp[i + 1]):
-            continue
-        j = i - 1
-        while j > 0 and yp[j] <= yp[i]:
-            j -= 1
-        k = i + 1
-        while k < n - 1 and yp[k] <= yp[i]:
-            k += 1
+    for i in cand:
+        higher_left = np.flatnonzero(yp[:i] > yp[i])
+        higher_right = np.flatnonzero(yp[i + 1:] > yp[i])
+        j = higher_left[-1] if higher_left.size else 0
+        k = i + 1 + higher_right[0] if higher_right.size else n - 1
         saddle = max(float(np.min(yp[j:i])), float(np.min(yp[i + 1:k + 1])))
         if yp[i] - saddle < min_prominence * top:
             continue
@@ -312,7 +310,7 @@ def _prominent_peaks(y: np.ndarray, min_prominence: float) -> list[tuple[int, in
             lo -= 1
         while hi < n - 2 and yp[hi + 1] <= yp[hi]:
             hi += 1
-        out.append((i - 1, lo - 1, hi - 1))
+        out.append((int(i) - 1, lo - 1, hi - 1))
     return out
 
 

@@ -18,7 +18,7 @@ import re
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
+from labreduce.psd.distribution import PSDData, tidy_many
 from labreduce.readers import text as T
 from labreduce.readers.registry import register
 
@@ -54,8 +54,27 @@ def _quantity_um(cell, decimal: str) -> float | None:
     return v * factor ** power if factor is not None else v
 
 
+def _classes_fast(cells: list[str], j0: int, scale: float, decimal: str):
+    """The triples parsed at once by numpy (None when any cell is not a plain finite number: the slow path then
+    names the cell); a 500-record export spent most of its read time in per-cell parsing."""
+    n = _class_cell_count(cells, j0)
+    block = cells[j0:j0 + n - n % 3]
+    if decimal == ",":
+        block = [c.replace(",", ".") for c in block]
+    try:
+        a = np.array(block, dtype=float).reshape(-1, 3)
+    except ValueError:
+        return None
+    if not np.all(np.isfinite(a)) or "_" in "".join(block):  # float() takes 1_000; the slow path does not
+        return None
+    return scale * a[:, 0], a[:, 1], a[:, 2]
+
+
 def _classes(cells: list[str], j0: int, scale: float, *, file, row: int, decimal: str):
     """(diameters µm, % in class, % undersize) of one record's triples from column ``j0``."""
+    fast = _classes_fast(cells, j0, scale, decimal)
+    if fast is not None:
+        return fast
     d, q, u = [], [], []
     j = j0
     while j < len(cells) and cells[j].strip():
@@ -105,12 +124,19 @@ def _record(cells, names, j0, scale, *, file, row, decimal, flags):
     return rec, edges, frac
 
 
+def _class_cell_count(cells, j0: int) -> int:
+    """How many non-blank cells follow from ``j0`` (the class triples of a row)."""
+    end = len(cells)
+    for j in range(j0, end):
+        if not cells[j] or cells[j].isspace():
+            return j - j0
+    return end - j0
+
+
 def _check_complete(cells, j0: int, n_first: int | None, *, file, row: int) -> int:
     """The number of class cells of a row from ``j0``; a row cut inside a triple, or holding fewer classes
     than the first record (a truncated file), is an InputError naming the row."""
-    n = 0
-    while j0 + n < len(cells) and cells[j0 + n].strip():
-        n += 1
+    n = _class_cell_count(cells, j0)
     if n % 3:
         raise InputError(f"row ends inside a class triple ({n} class cells, not a multiple of 3): truncated file?",
                          file=file, row=row, expected="(diameter, q %, undersize %) triples to the last class")
@@ -145,10 +171,10 @@ def read_horiba(path) -> PSDData:
         rec, edges, frac = _record(cells, names, j0, scale, file=path, row=i + 1, decimal=dec, flags=flags)
         rec["record"] = len(records) + 1
         rec.setdefault("name", f"row {i + 1}")
-        tables.append(tidy_table(edges, frac, rec["basis"], rec["record"]))
+        tables.append((edges, frac, rec["basis"], rec["record"]))
         records.append(rec)
     if not records:
         raise InputError("empty distribution", file=path, expected="one data row per measurement under the header")
-    return PSDData(concat_tables(tables), {"format": "horiba_la950", "file": str(path), "encoding": enc,
+    return PSDData(tidy_many(tables), {"format": "horiba_la950", "file": str(path), "encoding": enc,
                                            "delimiter": delim, "decimal": dec, "instrument": "Horiba LA-950",
                                            "records": records}, flags)

@@ -64,10 +64,14 @@ def _size_unit(header: str) -> str:
     return "um"
 
 
+#: An open pan label: ``<0.063``, ``< 63``, ``<4 phi`` (the pan is everything finer than the finest sieve).
+OPEN_PAN = re.compile(r"^<\s*\d+(?:[.,]\d+)?\s*(?:mm|um|µm|phi|φ)?$", re.IGNORECASE)
+
+
 def _size_um(cell, unit, *, file, row, column) -> float | None:
     """Opening in µm, 0.0 for a pan, None when the label is not a size."""
     s = str(cell).strip()
-    if s.lower() in ("pan", "bottom", "receiver", "<"):
+    if s.lower() in ("pan", "bottom", "receiver", "<") or OPEN_PAN.match(s):
         return 0.0
     if unit == "designation" or not T.is_number(s):
         v = designation_to_um(s)
@@ -101,7 +105,7 @@ def retained_edges(openings_um: np.ndarray) -> np.ndarray:
     return edges
 
 
-@register("sieve", family="psd", priority=120, percentiles="linear",
+@register("sieve", family="psd", priority=120, percentiles="log",  # GRADISTAT/G2Sd: φ-linear
           signature="a sieve/mesh/phi/designation column with retained or passing values (sieve analysis)",
           sniff=lambda s: re.search(r"sieve|mesh|phi|designation|aperture|retained", s.header) is not None)
 def read_sieve_csv(path) -> PSDData:
@@ -151,7 +155,8 @@ def read_sieve_csv(path) -> PSDData:
             edges = np.append(edges, s[-1] * s[-1] / s[-2])
             frac = np.append(frac, 100.0 - Q[-1])
         tables.append(tidy_table(edges, frac, "q3", 1))
-        records.append({"record": 1, "name": hdr[value_cols[0]], "basis": "q3", "kind": "percent_passing",
+        records.append({"record": 1, "name": hdr[value_cols[0]], "basis": "q3", "basis_name": "mass",
+                        "kind": "percent_passing",
                         "sieves_um": s.tolist(), "reported": {}})
     else:
         order = np.argsort(-sizes, kind="stable")  # coarse to fine, pan (0) last
@@ -172,7 +177,7 @@ def read_sieve_csv(path) -> PSDData:
             tables.append(tidy_table(edges, w[::-1], "q3", k + 1))
             records.append({"record": k + 1, "name": hdr[j] if len(value_cols) > 1 else
                             (str(path).rsplit("/", 1)[-1].rsplit(".", 1)[0]), "basis": "q3",
-                            "kind": "retained_percent" if percent else "retained_mass",
+                            "basis_name": "mass", "kind": "retained_percent" if percent else "retained_mass",
                             "total_retained": float(w.sum()), "sieves_um": s[s > 0].tolist(),
                             "pan": bool(np.any(s == 0)), "reported": {}})
         flags.append(Flag("assumed", "top sieve", f"the coarsest class is closed at {edges[-1]:.4g} µm "

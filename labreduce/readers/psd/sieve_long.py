@@ -15,7 +15,7 @@ import numpy as np
 from labreduce.core.errors import Flag, InputError
 from labreduce.psd.distribution import PSDData, concat_tables, tidy_table
 from labreduce.readers import text as T
-from labreduce.readers.psd.sieve import retained_edges
+from labreduce.readers.psd.sieve import OPEN_PAN, retained_edges
 from labreduce.readers.registry import register
 
 _SAMPLE = re.compile(r"^(sample|sample_id|sample_name|name|id)$")
@@ -45,7 +45,7 @@ def _samples(rows, hdr, unit, *, file, decimal) -> dict[str, list[tuple[float, f
     out: dict[str, list[tuple[float, float]]] = {}
     for i, r in T.data_rows(rows, 3, file=file):
         name = r[0].strip().strip('"')
-        size = 0.0 if r[1].strip().lower() == "pan" else _to_um(
+        size = 0.0 if r[1].strip().lower() == "pan" or OPEN_PAN.match(r[1].strip()) else _to_um(
             T.number(r[1], file=file, row=i, column=hdr[1], decimal=decimal, what="a sieve size"), unit)
         amount = T.number(r[2], file=file, row=i, column=hdr[2], decimal=decimal, what="an amount retained")
         out.setdefault(name, []).append((size, amount))
@@ -67,7 +67,8 @@ def _one_sample(name, items, k, *, file, column, percent, flags):
                          expected="a positive total")
     if percent:
         T.check_percent_sum(fractions, file=file, where=f"sample {name}", flags=flags, column=column)
-    rec = {"record": k, "name": name, "basis": "q3", "kind": "retained", "total_retained": float(w.sum()),
+    rec = {"record": k, "name": name, "basis": "q3", "basis_name": "mass", "kind": "retained",
+           "total_retained": float(w.sum()),
            "sieves_um": sizes[sizes > 0].tolist(), "pan": bool(np.any(sizes == 0)), "reported": {}}
     return tidy_table(edges, fractions, "q3", k), rec
 
