@@ -89,3 +89,24 @@ def test_resemblance_ranks_by_share_of_marks(tmp_path):
     f.write_text("Record Number\tSample Name\tDx (10)\tDx (90)\n")
     best = registry.resemblance(registry.sample_of(f), "psd")[0]
     assert best[1].name == "mastersizer_result_table" and "Dx (50)" in best[3]
+
+
+@pytest.mark.parametrize("name", sorted(L.WRITERS))
+def test_hostile_variants_of_every_generated_layout_exit_2(tmp_path, capsys, name):
+    raw = L.WRITERS[name](tmp_path / f"{name}.txt").read_bytes()
+    mid = len(raw) // 2 // 2 * 2
+    variants = {
+        "empty": b"",
+        "nul_inside": raw[:mid] + b"\x00\x00\x00" + raw[mid:],
+        "odd_cut": raw[: mid + 1],  # UTF-16 cut inside a character, others cut inside a line
+        "binary_tail": raw[:mid] + bytes(range(256)),
+        "utf16_of_latin1": raw.decode("latin-1").encode("utf-16"),  # wrong encoding round trip
+    }
+    for kind, data in variants.items():
+        f = tmp_path / f"{name}_{kind}.txt"
+        f.write_bytes(data)
+        rc = main(["psd", "stats", str(f)])
+        err = capsys.readouterr().err
+        if kind == "utf16_of_latin1" and rc == 0:
+            continue  # a text layout re-encoded as UTF-16 with a BOM is still that layout, read by content
+        assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err, (name, kind, rc, err)
