@@ -10,6 +10,7 @@ from labreduce.psd import stats as S
 from labreduce.psd.samples import record_stats
 from labreduce.readers.psd import read_psd, sniff
 from tests import psd_layouts as L
+from tests.conftest import need_shared
 
 
 def _rel(a, b):
@@ -148,3 +149,11 @@ def test_generated_horiba_reproduces_its_statistics(tmp_path, delimiter):
         rep = s["reported"]
         assert _rel(s["dv50_um"], rep["median_um"]) < 1e-4 and _rel(s["dv10_um"], rep["d10_um"]) < 1e-4
         assert _rel(s["mean_um"], rep["mean_um"]) < 1e-4 and _rel(s["sd_um"], rep["sd_um"]) < 1e-4
+
+
+@need_shared
+def test_real_camsizer_chinese_labels_give_q3_at_x_and_shape_means(shared_data):
+    rep = read_psd(shared_data / "psd_exports" / "SKLEC-LAOLee__GS-Package__1_xc_min.xle").records[0]["reported"]
+    assert rep["q3_at_1000um_pct"] == 94.3 and rep["q3_at_4000um_pct"] == 98.2  # 'Q3 [%] 当 x=1000.00 µm'
+    assert rep["shape_means"]["SPHT3"] == 0.854 and rep["shape_means"]["RDNS_C3"] == 0.540  # '平均值 SPHT3'
+    assert rep["x50_um"] == 367.27
