@@ -331,8 +331,11 @@ def modes(psd: PSD, min_relative_height: float = 0.05, refine: bool = False,
     n = y.size
     if n == 1:
         return [float(np.exp(x[0]))]
+    yp = np.concatenate([[0.0], y, [0.0]])
+    raw_peaks = int(np.count_nonzero((yp[1:-1] > 0) & (yp[1:-1] >= yp[:-2]) & (yp[1:-1] > yp[2:])))
     lo = np.where(psd.lo > 0, psd.lo, psd.hi / 2.0)
-    ys = _smoothed(y, x, np.log(psd.hi / lo), smoothing)
+    # one local maximum: smoothing cannot add a peak and it is its own saddle-free mode (the common case, fast)
+    ys = y if raw_peaks <= 1 else _smoothed(y, x, np.log(psd.hi / lo), smoothing)
     peaks = []
     for _, lb, rb in _prominent_peaks(ys, min_prominence):
         i = lb + int(np.argmax(y[lb:rb + 1]))

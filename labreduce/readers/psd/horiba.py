@@ -54,10 +54,9 @@ def _quantity_um(cell, decimal: str) -> float | None:
     return v * factor ** power if factor is not None else v
 
 
-def _classes_fast(cells: list[str], j0: int, scale: float, decimal: str):
-    """The triples parsed at once by numpy (None when any cell is not a plain finite number: the slow path then
-    names the cell); a 500-record export spent most of its read time in per-cell parsing."""
-    n = _class_cell_count(cells, j0)
+def _classes_fast(cells: list[str], j0: int, n: int, scale: float, decimal: str):
+    """The ``n`` class cells parsed at once by numpy (None when any is not a plain finite number: the slow path
+    then names the cell); a 500-record export spent most of its read time in per-cell parsing."""
     block = cells[j0:j0 + n - n % 3]
     if decimal == ",":
         block = [c.replace(",", ".") for c in block]
@@ -70,9 +69,9 @@ def _classes_fast(cells: list[str], j0: int, scale: float, decimal: str):
     return scale * a[:, 0], a[:, 1], a[:, 2]
 
 
-def _classes(cells: list[str], j0: int, scale: float, *, file, row: int, decimal: str):
-    """(diameters µm, % in class, % undersize) of one record's triples from column ``j0``."""
-    fast = _classes_fast(cells, j0, scale, decimal)
+def _classes(cells: list[str], j0: int, scale: float, *, file, row: int, decimal: str, n: int | None = None):
+    """(diameters µm, % in class, % undersize) of one record's triples from column ``j0`` (``n`` class cells)."""
+    fast = _classes_fast(cells, j0, _class_cell_count(cells, j0) if n is None else n, scale, decimal)
     if fast is not None:
         return fast
     d, q, u = [], [], []
@@ -104,8 +103,8 @@ def class_edges_from_upper(diameters_um: np.ndarray, q_pct: np.ndarray, *, file,
     return np.concatenate([[lowest], diameters_um]), q_pct
 
 
-def _record(cells, names, j0, scale, *, file, row, decimal, flags):
-    d, q, u = _classes(cells, j0, scale, file=file, row=row, decimal=decimal)
+def _record(cells, names, j0, scale, *, file, row, decimal, flags, n=None):
+    d, q, u = _classes(cells, j0, scale, file=file, row=row, decimal=decimal, n=n)
     edges, frac = class_edges_from_upper(d, q, file=file, row=row)
     where = f"row {row}"
     T.check_nonnegative(frac, edges, file=file, where=where)
@@ -133,9 +132,9 @@ def _class_cell_count(cells, j0: int) -> int:
     return end - j0
 
 
-def _check_complete(cells, j0: int, n_first: int | None, *, file, row: int) -> int:
-    """The number of class cells of a row from ``j0``; a row cut inside a triple, or holding fewer classes
-    than the first record (a truncated file), is an InputError naming the row."""
+def _check_complete(cells, j0: int, n_first: int | None, *, file, row: int) -> tuple[int, int]:
+    """(class cells of the first record, of this row) from ``j0``; a row cut inside a triple, or holding fewer
+    classes than the first record (a truncated file), is an InputError naming the row."""
     n = _class_cell_count(cells, j0)
     if n % 3:
         raise InputError(f"row ends inside a class triple ({n} class cells, not a multiple of 3): truncated file?",
@@ -143,7 +142,7 @@ def _check_complete(cells, j0: int, n_first: int | None, *, file, row: int) -> i
     if n_first is not None and n < n_first:
         raise InputError(f"row ends after {n // 3} of {n_first // 3} classes: truncated file?", file=file, row=row,
                          expected=f"{n_first // 3} (diameter, q %, undersize %) triples as in the first record")
-    return n if n_first is None else n_first
+    return (n if n_first is None else n_first), n
 
 
 @register("horiba_la950", family="psd", priority=95, percentiles="log", sniff=_is_horiba,
@@ -167,8 +166,8 @@ def read_horiba(path) -> PSDData:
         cells = rows[i]
         if not any(c.strip() for c in cells):
             continue
-        n_first = _check_complete(cells, j0, n_first, file=path, row=i + 1)
-        rec, edges, frac = _record(cells, names, j0, scale, file=path, row=i + 1, decimal=dec, flags=flags)
+        n_first, n = _check_complete(cells, j0, n_first, file=path, row=i + 1)
+        rec, edges, frac = _record(cells, names, j0, scale, file=path, row=i + 1, decimal=dec, flags=flags, n=n)
         rec["record"] = len(records) + 1
         rec.setdefault("name", f"row {i + 1}")
         tables.append((edges, frac, rec["basis"], rec["record"]))
