@@ -214,7 +214,7 @@ def _fit_once(kind, edges, y, K, start, d_max, fit_d_max, scale=1.0):
 
 def _starts(kind, psd: PSD, K, d_max):
     """Start values: component locations from the PSD's modes, then from quantiles; a few widths."""
-    locs = modes(psd, min_relative_height=0.01)[:K]
+    locs = modes(psd, min_relative_height=0.01, min_prominence=0.0, smoothing=0.0)[:K]  # every local maximum as a start
     quant = [percentile(psd, 100 * (k + 0.5) / K, "log") for k in range(K)]
     loc_sets = []
     if len(locs) == K:

@@ -337,8 +337,9 @@ def modes(psd: PSD, min_relative_height: float = 0.05, refine: bool = False,
     # one local maximum: smoothing cannot add a peak and it is its own saddle-free mode (the common case, fast)
     ys = y if raw_peaks <= 1 else _smoothed(y, x, np.log(psd.hi / lo), smoothing)
     peaks = []
-    for _, lb, rb in _prominent_peaks(ys, min_prominence):
-        i = lb + int(np.argmax(y[lb:rb + 1]))
+    for c, lb, rb in _prominent_peaks(ys, min_prominence):
+        # the unsmoothed maximum on the peak's slopes (the peak itself when it is that maximum, as on a plateau)
+        i = c if y[c] >= np.max(y[lb:rb + 1]) else lb + int(np.argmax(y[lb:rb + 1]))
         if y[i] > 0 and i not in peaks:
             peaks.append(i)
     top = max((y[i] for i in peaks), default=0.0)
