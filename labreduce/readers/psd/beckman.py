@@ -175,7 +175,7 @@ def read_ls_report(path) -> PSDData:
     rep["pct_finer"] = pct_finer
     flags: list[Flag] = []
     if channel is not None:
-        edges, frac, note = _channel_distribution(channel, kv, path)
+        edges, frac, note = _channel_distribution(channel, kv, path, flags)
         tables = [tidy_table(edges, frac, "q3", 1)]
     elif cum_sizes:
         tables = [_user_size_distribution(cum_sizes, cum_pct, kv, path)]
@@ -243,7 +243,7 @@ def _report_tables(rows, path):
     return pct_finer, cum_sizes, cum_pct, channel
 
 
-def _channel_distribution(channel, kv, path):
+def _channel_distribution(channel, kv, path, flags: list):
     """(edges, volume %, note) of a ``Channel`` table: lower channel diameters, the top edge from ``To`` (or one
     channel ratio above the last), values cumulative coarser/finer at the lower diameters or per channel."""
     kind, lower, vals = channel
@@ -267,7 +267,7 @@ def _channel_distribution(channel, kv, path):
         frac = np.diff(np.append(v, 100.0))
     else:
         T.check_nonnegative(v, edges, file=path, where="Channel Diff. Volume %")
-        T.check_percent_sum(v, file=path, where="Channel Diff. Volume %", flags=[])
+        T.check_percent_sum(v, file=path, where="Channel Diff. Volume %", flags=flags)
         frac = v
     if frac.sum() <= 0:
         raise InputError("empty distribution", file=path, expected="a volume table with positive %")
