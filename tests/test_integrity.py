@@ -105,12 +105,15 @@ def test_out_is_the_only_place_written(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(before + ["out"])
 
 
-def test_output_inside_campaign_is_refused(tmp_path, capsys):
+def test_output_inside_an_experiment_folder_is_refused(tmp_path, capsys):
+    # issue 19: `labreduce run .` in a campaign writes ./reports beside the experiment folders; an output in or
+    # on an experiment folder is refused
     from conftest import run_cli
 
     campaign = _impact_campaign(tmp_path)
-    code, _, err = run_cli("run", campaign, "--out", campaign / "reports", capsys=capsys)
-    assert code == 2 and "inside the campaign" in err
+    for out in (campaign / "impact" / "reports", campaign / "impact", campaign):
+        code, _, err = run_cli("run", campaign, "--out", out, capsys=capsys)
+        assert code == 2 and "would write into an experiment folder" in err, out
 
 
 def test_empty_campaign_is_an_input_error(tmp_path, capsys):

@@ -114,10 +114,11 @@ def test_cli_report_refuses_output_inside_the_campaign(tmp_path, capsys):
     from labreduce.cli.main import main
 
     camp = tmp_path / "campaign"
-    camp.mkdir()
-    assert main(["report", str(camp), "--out", str(camp / "reports")]) == 2
-    assert "may not be inside the campaign" in capsys.readouterr().err
+    (camp / "impact").mkdir(parents=True)
+    assert main(["report", str(camp), "--out", str(camp / "impact" / "reports")]) == 2
+    assert "would write into an experiment folder" in capsys.readouterr().err
     assert main(["report", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err
 
 
 def test_run_writes_the_campaign_summary_with_the_exported_kernels(tmp_path):

@@ -41,6 +41,19 @@ def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
             "written": [Path(p).relative_to(out).as_posix() for p in written]}
 
 
+def check_output_folder(out: Path, found) -> None:
+    """Refuse an output folder that is, or is inside, an experiment folder of the campaign, or whose kind folders
+    (``out/<kind>/``) would land on one. The output may be inside the campaign folder, beside its experiment
+    folders: ``labreduce run .`` in a campaign writes ``./reports``. Raw data is never written."""
+    o = Path(out).resolve()
+    kind_folders = [o / k.dirname for k, _ in found]
+    for d in (Path(folder).resolve() for _, folder in found):
+        if any(w == d or d in w.parents for w in [o, *kind_folders]) or any(w in d.parents for w in kind_folders):
+            raise InputError("the output folder would write into an experiment folder of the campaign (raw data "
+                             "is never written)", file=out, expected=f"a folder outside {d} (e.g. ./reports "
+                             "beside the experiment folders)")
+
+
 def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {}, report: bool = True,
                  progress=None) -> dict:
     """Reduce every experiment folder of ``campaign`` that a registered kind recognises, write each kind's
@@ -50,11 +63,9 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
         raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "
                          "jet/ ... sub-folders")
     out = Path(out)
-    if out.resolve() == campaign.resolve() or campaign.resolve() in out.resolve().parents:
-        raise InputError("the output folder may not be inside the campaign folder (raw data is never written)",
-                         file=out)
-    remove_partials(out)  # leftovers of a killed run; finished outputs are only ever replaced whole
     found = kinds.find_in_campaign(campaign)
+    check_output_folder(out, found)
+    remove_partials(out)  # leftovers of a killed run; finished outputs are only ever replaced whole
     if not found:
         raise InputError("no experiment folder recognised in the campaign", file=campaign,
                          expected="one of the sub-folders " + ", ".join(

@@ -1,8 +1,10 @@
 """``labreduce kernels``: export, show, check and evaluate kernel files (docs/kernels.md).
 
 - ``labreduce kernels export CAMPAIGN_DIR -o kernels.json`` reduces the campaign and writes its kernels;
-  ``labreduce kernels export --thesis -o FILE`` writes the built-in thesis set.
-- ``labreduce kernels show FILE`` prints a readable table; ``--json`` the parameters in SI.
+  ``labreduce kernels export --thesis -o FILE`` writes the built-in thesis set; without ``-o`` the kernel file
+  goes to standard output (``labreduce kernels export --thesis > thesis.json``).
+- ``labreduce kernels show FILE`` prints a readable table (``--thesis``: the built-in set); ``--json`` the
+  parameters in SI.
 - ``labreduce kernels check FILE`` checks format, schema version, units, dimensions, covariance and ranges
   (exit 2 on an error; with ``--strict`` also on a warning).
 - ``labreduce kernels eval FILE KERNEL u_jet=55 d_or="5 mm"`` evaluates one kernel (``--strict``: outside the
@@ -15,15 +17,19 @@ import warnings
 from pathlib import Path
 
 from labreduce import kinds
-from labreduce.campaign.kernels import export_campaign
-from labreduce.cli.main import CommandError, emit, parse_set_options, progress
+from labreduce.cli.main import CommandError, emit, existing_path, parse_set_options, progress
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
-from labreduce.kernels import dump, load, thesis_kernels
-from labreduce.kernels.check import check, schema_problems
-from labreduce.kernels.format import read_document
-from labreduce.kernels.evaluate import KernelValidityWarning, evaluate, threshold, uncertainty
-from labreduce.kernels.units import unit_factor
+from labreduce.core.lazy import LazyModule
+
+# the kernel modules (pint, numpy) and the campaign load when an action runs, not for `kernels --help`
+K = LazyModule("labreduce.kernels")
+KCHECK = LazyModule("labreduce.kernels.check")
+KEVAL = LazyModule("labreduce.kernels.evaluate")
+KFORMAT = LazyModule("labreduce.kernels.format")
+KUNITS = LazyModule("labreduce.kernels.units")
+UNITS = LazyModule("labreduce.core.units")
+IO = LazyModule("labreduce.core.io")
+CAMPAIGN_KERNELS = LazyModule("labreduce.campaign.kernels")
 
 EXIT_OK, EXIT_INPUT = 0, 2
 
@@ -40,17 +46,33 @@ def cmd_export(args) -> int:
     if not args.thesis and not args.campaign:
         raise CommandError("give CAMPAIGN_DIR (a campaign to reduce) or --thesis (the built-in thesis set)")
     if args.thesis:
-        ks = thesis_kernels(args.case, materials=("F-CLC", "E-CLC") if args.with_eclc else ("F-CLC",))
+        ks = _thesis_set(args)
     else:
-        ks = export_campaign(Path(args.campaign), settings_for=_settings_for(args), progress=progress)
-    out = dump(ks, Path(args.output))
+        ks = CAMPAIGN_KERNELS.export_campaign(existing_path(args.campaign, "campaign folder"),
+                                              settings_for=_settings_for(args), progress=progress)
     skipped = ks.provenance.get("skipped", [])
     for s in skipped:
         print(f"labreduce: warning: kernel {s['name']} of {s['experiment']} not exported: {s['error']}",
               file=sys.stderr)
+    if args.output is None or args.output == "-":  # the kernel file itself on stdout, the note on stderr
+        doc = ks.to_dict()
+        errs = [p for p in KCHECK.check(doc) if p.level == "error"]
+        if errs:
+            raise errs[0].to_error("<stdout>")
+        sys.stdout.write(IO.dumps_json(doc) + "\n")
+        print(f"labreduce: wrote {len(ks)} kernel(s) to standard output: " + (", ".join(ks.names) or "(none)"),
+              file=sys.stderr)
+        return EXIT_OK
+    out = K.dump(ks, Path(args.output))
     text = f"wrote {len(ks)} kernel(s) to {out}: " + (", ".join(ks.names) or "(none)")
     emit(args, {"path": str(out), "n": len(ks), "names": ks.names, "skipped": skipped}, text)
     return EXIT_OK
+
+
+def _thesis_set(args):
+    """The built-in thesis kernels of ``--case`` (with ``--with-eclc`` the E-CLC single-particle kernel too)."""
+    return K.thesis_kernels(getattr(args, "case", "simulation"),
+                            materials=("F-CLC", "E-CLC") if getattr(args, "with_eclc", False) else ("F-CLC",))
 
 
 def _fmt(v) -> str:
@@ -89,11 +111,14 @@ def show_text(ks) -> str:
 
 
 def cmd_show(args) -> int:
-    ks = load(Path(args.file))
-    doc = {"file": str(args.file), "schema_version": ks.schema_version, "created": ks.created,
+    if args.thesis == (args.file is not None):
+        raise CommandError("give either FILE or --thesis (the built-in thesis set), not both" if args.thesis
+                           else "give a kernel FILE, or --thesis for the built-in thesis set")
+    ks = _thesis_set(args) if args.thesis else K.load(existing_path(args.file, "kernel file"))
+    doc = {"file": "thesis" if args.thesis else str(args.file), "schema_version": ks.schema_version, "created": ks.created,
            "kernels": [{"name": k.name, "type": k.type, "material": k.material, "equation": k.equation,
                         "source": k.source, "params_si": k.params_si,
-                        "stderr_si": {n: (None if v is None else v * unit_factor(k.parameters[n].unit))
+                        "stderr_si": {n: (None if v is None else v * KUNITS.unit_factor(k.parameters[n].unit))
                                       for n, v in k.standard_errors().items()},
                         "validity_si": {q: list(r) for q, r in k.validity_si.items()}} for k in ks]}
     emit(args, doc, show_text(ks))
@@ -101,10 +126,10 @@ def cmd_show(args) -> int:
 
 
 def cmd_check(args) -> int:
-    doc = read_document(Path(args.file))
-    problems = check(doc)
+    doc = KFORMAT.read_document(existing_path(args.file, "kernel file"))
+    problems = KCHECK.check(doc)
     if not [p for p in problems if p.level == "error"]:
-        problems += schema_problems(doc)  # the shipped schema must agree with the checks
+        problems += KCHECK.schema_problems(doc)  # the shipped schema must agree with the checks
     errs = [p for p in problems if p.level == "error"]
     warns = [p for p in problems if p.level == "warning"]
     failed = bool(errs) or (args.strict and bool(warns))
@@ -129,7 +154,7 @@ def _parse_input(text: str):
     except ValueError:
         pass
     try:
-        return name, Q_(value)
+        return name, UNITS.Q_(value)
     except Exception:
         raise InputError(f"cannot read the value of {name}", field=name, expected="a number (SI) or "
                          "'number unit'", got=value) from None
@@ -142,19 +167,19 @@ def _transition_velocity(k, inputs: dict, strict: bool):
     if kt.threshold is None:
         return None
     try:
-        return threshold(k, strict=strict, **{n: v for n, v in inputs.items() if n not in kt.velocity_inputs})
+        return KEVAL.threshold(k, strict=strict, **{n: v for n, v in inputs.items() if n not in kt.velocity_inputs})
     except Exception:  # the transition velocity is extra information: a missing input just leaves it out
         return None
 
 
 def cmd_eval(args) -> int:
-    ks = load(Path(args.file))
+    ks = K.load(existing_path(args.file, "kernel file"))
     k = ks.get(args.kernel) if args.kernel in ks.names else ks.find(args.kernel)
     inputs = dict(_parse_input(t) for t in args.inputs)
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", KernelValidityWarning)
-        value = evaluate(k, strict=args.strict, **inputs)
-        _, se = uncertainty(k, **inputs)
+        warnings.simplefilter("always", KEVAL.KernelValidityWarning)
+        value = KEVAL.evaluate(k, strict=args.strict, **inputs)
+        _, se = KEVAL.uncertainty(k, **inputs)
         th = _transition_velocity(k, inputs, args.strict)
     for w in caught:
         print(f"labreduce: warning: {w.message}", file=sys.stderr)
@@ -190,7 +215,7 @@ def _add_export(actions) -> None:
                    help="with --thesis: Table 6-4 (simulation, default) or Table 6-2 (validation)")
     e.add_argument("--with-eclc", action="store_true",
                    help="with --thesis: add the E-CLC single-particle kernel (Table 3-4)")
-    e.add_argument("-o", "--output", required=True, metavar="FILE", help="kernel file to write (JSON)")
+    e.add_argument("-o", "--output", metavar="FILE", help="kernel file to write (JSON; default: standard output)")
     e.add_argument("--set", action="append", metavar="KEY=VALUE", help="a reduction setting (repeatable)")
     e.add_argument("--json", action="store_true", help="print the result as JSON")
     e.set_defaults(func=cmd_export)
@@ -198,7 +223,7 @@ def _add_export(actions) -> None:
 
 #: the actions that read one kernel file: name, function, help, description, further arguments, --json help
 _FILE_ACTIONS = (
-    ("show", cmd_show, "print a kernel file as a readable table",
+    ("show", cmd_show, "print a kernel file (or, with --thesis, the thesis set) as a readable table",
      "Print every kernel with its parameters (value, stderr, unit, SI value), validity and provenance.",
      (), "print the kernels with SI parameter values as JSON"),
     ("check", cmd_check, "check a kernel file (schema, units, dimensions, ranges)",
@@ -222,7 +247,15 @@ def register(sub) -> None:
     _add_export(actions)
     for name, func, help_text, description, arguments, json_help in _FILE_ACTIONS:
         a = actions.add_parser(name, help=help_text, description=description)
-        a.add_argument("file", metavar="FILE")
+        if name == "show":  # show also prints the built-in thesis set
+            a.add_argument("file", nargs="?", metavar="FILE")
+            a.add_argument("--thesis", action="store_true", help="show the built-in thesis kernels (Tables 6-2/6-4)")
+            a.add_argument("--case", choices=["simulation", "validation"], default="simulation",
+                           help="with --thesis: Table 6-4 (simulation, default) or Table 6-2 (validation)")
+            a.add_argument("--with-eclc", action="store_true",
+                           help="with --thesis: add the E-CLC single-particle kernel (Table 3-4)")
+        else:
+            a.add_argument("file", metavar="FILE")
         for flag, kw in arguments:
             a.add_argument(flag, **kw)
         a.add_argument("--json", action="store_true", help=json_help)

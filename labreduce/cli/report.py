@@ -11,28 +11,30 @@ import sys
 from pathlib import Path
 
 from labreduce import __version__, kinds
-from labreduce.campaign.report import render_campaign_reports
-from labreduce.cli.main import CommandError, campaign_settings, emit, progress
+from labreduce.cli.main import CommandError, campaign_settings, emit, existing_path, progress
 from labreduce.core.errors import InputError
+from labreduce.core.lazy import resolve
+
+# resolved on use, so that `labreduce report --help` imports no reduction or PDF code
+RENDER_CAMPAIGN_REPORTS = "labreduce.campaign.report:render_campaign_reports"
+CHECK_OUTPUT_FOLDER = "labreduce.campaign.run:check_output_folder"
 
 
 def cmd_report(args) -> int:
-    campaign = Path(args.campaign)
+    campaign = existing_path(args.campaign, "campaign folder")
     if not campaign.is_dir():
-        raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "
+        raise InputError("the campaign is not a folder", file=campaign, expected="a folder with impact/, cyclone/, "
                          "jet/ ... sub-folders")
     out = Path(args.out)
-    if out.resolve() == campaign.resolve() or campaign.resolve() in out.resolve().parents:
-        raise InputError("the output folder may not be inside the campaign folder (raw data is never written)",
-                         file=out)
+    found = kinds.find_in_campaign(campaign)
+    resolve(CHECK_OUTPUT_FOLDER)(out, found)
     if args.templates and not Path(args.templates).is_dir():
         raise CommandError(f"templates folder not found: {args.templates}")
-    found = kinds.find_in_campaign(campaign)
     settings_for = campaign_settings(args)
     results = [(kind, kind.reduce(folder, **settings_for(kind)))
                for kind, folder in progress(found, desc="reducing", unit="kind")]
     problems: dict = {}
-    written = render_campaign_reports(campaign, results, out, templates=args.templates, problems=problems)
+    written = resolve(RENDER_CAMPAIGN_REPORTS)(campaign, results, out, templates=args.templates, problems=problems)
     for name, found in problems.items():
         for caption, msg in found:
             print(f"labreduce: warning: {name}: figure '{caption[:50]}': {msg}", file=sys.stderr)

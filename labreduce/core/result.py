@@ -6,6 +6,7 @@ tables and figures that describe it.
 """
 from __future__ import annotations
 
+import html
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,6 +85,20 @@ class ReductionResult:
         for f in self.flags:
             levels[f.level] = levels.get(f.level, 0) + 1
         return {"kind": self.kind, "n_files": len(self.files), "n_flags": len(self.flags), "flags_by_level": levels}
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view: the counts of :meth:`summary`, the tables (first rows) and every flag (issue 19)."""
+        s = self.summary()
+        levels = ", ".join(f"{n} {lv}" for lv, n in sorted(s["flags_by_level"].items())) or "none"
+        parts = [f"<h4>{html.escape(type(self).__name__)}: {html.escape(self.kind)}</h4>",
+                 f"<p>{s['n_files']} raw file(s); flags: {html.escape(levels)}</p>"]
+        for name, df in self.tables().items():
+            parts.append(f"<details><summary>{html.escape(name)} ({len(df)} rows)</summary>"
+                         f"{df.head(20).to_html(index=False, max_cols=20)}</details>")
+        if self.flags:
+            items = "".join(f"<li>{html.escape(f.level)}: {html.escape(str(f))}</li>" for f in self.flags)
+            parts.append(f"<details><summary>flags</summary><ul>{items}</ul></details>")
+        return "\n".join(parts)
 
     def report(self) -> str:
         """A plain-text report of the result (like lmfit's ``fit_report``)."""

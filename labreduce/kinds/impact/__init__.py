@@ -1,74 +1,22 @@
 """Experiment kind ``impact``: single-particle impact tests (SPIT and Scirocco), thesis Chapter 3.
 
 ``schema`` reads the workbooks, ``reduction`` reduces their DataFrames, ``result`` holds what comes out (with its
-``figures`` and ``report``); this module registers the kind with its command-line options.
+``figures`` and ``report``); ``entry``
+holds ``reduce`` and the command-line options. This module registers the kind by reference (nothing of the kind
+is imported until it is used).
 """
 from __future__ import annotations
 
-from pathlib import Path
+from labreduce.kinds.registry import ExperimentKind, forward_attributes, register
 
-from labreduce.fits.modelselect import POLICIES, SELECTION_MEANINGS
-from labreduce.kinds.impact.reduction import reduce_impact_tables
-from labreduce.kinds.impact.result import ImpactResult
-from labreduce.kinds.impact.schema import SCHEMA, read_impact
-from labreduce.kinds.registry import ExperimentKind, register
+_ENTRY = "labreduce.kinds.impact.entry"
 
-
-def reduce(path: Path, **settings) -> ImpactResult:
-    """Read every impact workbook at ``path`` (a workbook, a CSV folder or a folder of them) and reduce them;
-    ``settings`` override the workbooks' sheets 'settings'."""
-    s = read_impact(path)
-    return reduce_impact_tables(s.runs, s.materials, s.calibration, s.sieve, {**s.settings, **settings},
-                                files=s.files, flags=s.flags)
-
-
-SETTING_MEANINGS = {
-    "balance_resolution_g": "balance resolution [g]: the smallest debris mass counted, and the floor of the "
-                            "weighing noise in the fit's variance model",
-    "representative_size": "size of a sieve cut in X = ρ_p d_p v_p² sin θ: geometric or arithmetic mean of its sieves",
-    "r_definition": "extent of breakage fitted: R (mean of R⁻ and R⁺, default), R_minus, R_plus or R_star",
-    "sieve_series_um": "sieve series [µm] the cut-off sieve is chosen from when the runs leave it blank",
-    "cutoff_steps": "sieves below the feed's lower size that make the cut-off sieve (thesis: two)",
-    "fit_inclined": "pool inclined impacts in the breakability fit through X ∝ sin θ",
-    "fit_weighting": "relative: FGLS for var(R) = s₀² + c²R̂² (default); ols: the textbook line",
-    "fit_errors": "HC3 (robust, default) or nonrobust standard errors of the breakability line",
-    **SELECTION_MEANINGS,
-}
-
-
-def _add_arguments(p):
-    p.add_argument("--r-definition", choices=("R", "R_minus", "R_plus", "R_star"), help="extent fitted (default R)")
-    p.add_argument("--size", choices=("geometric", "arithmetic"), help="representative size of a cut")
-    p.add_argument("--resolution-g", type=float, help="balance resolution in g (default 1e-4)")
-    p.add_argument("--normal-only", action="store_true", help="fit normal impacts only")
-    p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=("relative", "ols"),
-                   help="relative (default: WLS for constant relative scatter) or ols")
-    p.add_argument("--model-selection", choices=POLICIES,
-                   help="simplest (default): drop the intercept b_sp when the data do not reject the line through "
-                        "the origin; full: always fit the thesis's line with intercept")
-
-
-def _settings_from_args(args) -> dict:
-    s = {}
-    if getattr(args, "r_definition", None):
-        s["r_definition"] = args.r_definition
-    if getattr(args, "size", None):
-        s["representative_size"] = args.size
-    if getattr(args, "resolution_g", None) is not None:
-        s["balance_resolution_g"] = args.resolution_g
-    if getattr(args, "weighting", None):
-        s["fit_weighting"] = args.weighting
-    if getattr(args, "normal_only", False):
-        s["fit_inclined"] = False
-    if getattr(args, "model_selection", None):
-        s["model_selection"] = args.model_selection
-    return s
-
-
-register(ExperimentKind(
-    name="impact", title="Single-particle impact tests (SPIT and Scirocco)", reduce=reduce, schema=SCHEMA,
-    order=10, add_arguments=_add_arguments, settings_from_args=_settings_from_args,
-    extra={"setting_meanings": SETTING_MEANINGS},
+KIND = register(ExperimentKind(
+    name="impact", title="Single-particle impact tests (SPIT and Scirocco)", reduce=f"{_ENTRY}:reduce",
+    schema="labreduce.kinds.impact.schema:SCHEMA", order=10, add_arguments=f"{_ENTRY}:add_arguments",
+    settings_from_args=f"{_ENTRY}:settings_from_args", extra={"setting_meanings": f"{_ENTRY}:SETTING_MEANINGS"},
     help="Reduce single-particle impact tests: extents of breakage R⁻, R⁺, R*, R per run, the breakability fit "
          "R = αH/K_c²·ρ_p d_p v_p² sin θ − b_sp per material and washed state, transition velocities, angle and "
          "fatigue tables and Schumann plots."))
+
+__getattr__ = forward_attributes(_ENTRY, ("reduce", "SCHEMA", "SETTING_MEANINGS", "ImpactResult"))

@@ -2,48 +2,22 @@
 
 ``schema`` (workbook and its reading) → ``steady``, ``fits``, ``design`` (pure functions) → ``reduction`` (the
 reduction of a workbook or folder) → ``result`` (:class:`JetResult`, :class:`JetCampaign`), which calls
-``figures``, ``report`` and ``validation`` (the PBM against the bed PSDs). This module registers the kind with its
-command-line options.
+``figures``, ``report`` and ``validation`` (the PBM against the bed PSDs). ``entry`` holds
+``reduce`` and the command-line options; this module registers the kind by reference.
 """
-from labreduce.fits.modelselect import POLICIES
-from labreduce.kinds.jet.reduction import BB_SOURCES, FIT_WEIGHTINGS, reduce, reduce_workbook
-from labreduce.kinds.jet.result import JetCampaign, JetResult
-from labreduce.kinds.jet.schema import SCHEMA, SETTING_MEANINGS
-from labreduce.kinds.jet.steady import BED_MASS_BASES, STEADY_VALUES
-from labreduce.kinds.registry import ExperimentKind, register
+from __future__ import annotations
 
-__all__ = ["SCHEMA", "JetCampaign", "JetResult", "reduce", "reduce_workbook"]
+from labreduce.kinds.registry import ExperimentKind, forward_attributes, register
 
-# command-line option (argparse dest) → setting name
-ARGUMENT_SETTINGS = {"basis": "bed_mass_basis", "threshold": "steady_threshold_percent", "count": "steady_count",
-                     "steady_value": "steady_value", "bb_source": "bb_source", "exponents": "exponents",
-                     "weighting": "fit_weighting", "model_selection": "model_selection"}
+_ENTRY = "labreduce.kinds.jet.entry"
 
-
-def _add_arguments(p):
-    p.add_argument("--basis", choices=BED_MASS_BASES, help="bed-mass basis of Eq 5-12 (default measurement)")
-    p.add_argument("--threshold", type=float, help="steady-state threshold on e in %% (default 15)")
-    p.add_argument("--count", type=int, help="consecutive e values below the threshold (default 2)")
-    p.add_argument("--steady-value", choices=STEADY_VALUES, help="statistic of the steady window")
-    p.add_argument("--bb-source", choices=BB_SOURCES, help="porous-base segments giving R_bb")
-    p.add_argument("--exponents", help="'fit' (default) or x,y for the unification line, e.g. 2,1.7")
-    p.add_argument("--weighting", "--fit-weighting", dest="weighting", choices=FIT_WEIGHTINGS,
-                   help="fit weighting (default gls)")
-    p.add_argument("--model-selection", choices=POLICIES,
-                   help="simplest (default): the simplest nested jet power law the data do not reject (no "
-                        "threshold b_jet, a common exponent); full: always the thesis's form")
-
-
-def _settings_from_args(args) -> dict:
-    given = {dest: getattr(args, dest, None) for dest in ARGUMENT_SETTINGS}
-    return {ARGUMENT_SETTINGS[dest]: v for dest, v in given.items() if v is not None}
-
-
-register(ExperimentKind(
-    name="jet", title="Fluidised-bed jet and bubbling-bed attrition", reduce=reduce, schema=SCHEMA, folder="jet",
-    order=40, add_arguments=_add_arguments, settings_from_args=_settings_from_args,
-    extra={"setting_meanings": SETTING_MEANINGS},
+KIND = register(ExperimentKind(
+    name="jet", title="Fluidised-bed jet and bubbling-bed attrition", reduce=f"{_ENTRY}:reduce",
+    schema="labreduce.kinds.jet.schema:SCHEMA", folder="jet", order=40, add_arguments=f"{_ENTRY}:add_arguments",
+    settings_from_args=f"{_ENTRY}:settings_from_args", extra={"setting_meanings": f"{_ENTRY}:SETTING_MEANINGS"},
     help="Reduce sleeve-filter weighings of a fluidised-bed jet-attrition campaign: normalised loss rates (Eqs "
          "5-12/5-13), steady windows by the 15 % criterion (Eq 5-14), R_bb, R_jet per condition (Eq 5-15), the jet "
          "power law, the unification line (c_jet, b_jet), u_jet,0 per orifice and the design checks of §5.3.1."))
 
+__all__ = ["SCHEMA", "JetCampaign", "JetResult", "reduce", "reduce_workbook"]
+__getattr__ = forward_attributes(_ENTRY, (*__all__, "SETTING_MEANINGS", "ARGUMENT_SETTINGS"))

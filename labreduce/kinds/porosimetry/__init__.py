@@ -6,43 +6,23 @@ envelope (particle), skeletal and bulk density and the porosity per material (th
 - :mod:`.result`: :class:`PorosimetryResult` (tables, figures, report sections, JSON, material properties);
 - :mod:`.figures`: its plot.
 
-Importing the package registers the kind.
+- :mod:`.entry`: ``reduce_porosimetry``.
+
+This module registers the kind by reference (nothing of the kind is imported until it is used).
 """
 from __future__ import annotations
 
-from pathlib import Path
+from labreduce.kinds.registry import ExperimentKind, forward_attributes, register
 
-import pandas as pd
-
-from labreduce.core.result import merge_settings
-from labreduce.kinds.porosimetry.reduction import DEFAULT_SETTINGS, reduce_runs
-from labreduce.kinds.porosimetry.result import PorosimetryResult
-from labreduce.kinds.porosimetry.schema import SCHEMA
-from labreduce.kinds.registry import ExperimentKind, register
-from labreduce.readers.workbook import find_workbooks, read_workbook
-
-__all__ = ["reduce_porosimetry", "PorosimetryResult", "SCHEMA", "KIND"]
-
-
-def reduce_porosimetry(path: str | Path, **settings) -> PorosimetryResult:
-    """Reduce porosimetry summary workbooks (an .xlsx, a folder of ``porosimetry.csv``, or a folder of them)."""
-    s, unknown = merge_settings(settings, DEFAULT_SETTINGS, "porosimetry")
-    result = PorosimetryResult(kind="porosimetry", settings=s, flags=unknown)
-    rows = []
-    for f in find_workbooks(path, SCHEMA):
-        wb = read_workbook(f, SCHEMA)
-        result.files.extend(wb.files)
-        result.flags.extend(wb.flags)
-        runs, flags = reduce_runs(wb["porosimetry"], s)
-        rows += runs
-        result.flags.extend(flags)
-    result.runs = pd.DataFrame(rows)
-    return result
-
+_ENTRY = "labreduce.kinds.porosimetry.entry"
 
 KIND = register(ExperimentKind(
-    name="porosimetry", title="Mercury porosimetry: particle density and porosity", reduce=reduce_porosimetry,
-    schema=SCHEMA, folder="characterisation/porosimetry", order=5,
+    name="porosimetry", title="Mercury porosimetry: particle density and porosity",
+    reduce=f"{_ENTRY}:reduce_porosimetry", schema="labreduce.kinds.porosimetry.schema:SCHEMA",
+    folder="characterisation/porosimetry", order=5,
     help="Reduce mercury porosimetry summaries (one row per run) into envelope, skeletal and bulk density and "
          "porosity per material (Table 2-4).",
-    extra={"settings": lambda: set(DEFAULT_SETTINGS), "measures_materials": True}))
+    extra={"settings": f"{_ENTRY}:DEFAULT_SETTINGS", "measures_materials": True}))
+
+__all__ = ["reduce_porosimetry", "PorosimetryResult", "SCHEMA", "KIND"]
+__getattr__ = forward_attributes(_ENTRY, ("reduce_porosimetry", "PorosimetryResult", "SCHEMA"))
