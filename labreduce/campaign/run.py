@@ -46,7 +46,7 @@ def check_output_folder(out: Path, found) -> None:
     (``out/<kind>/``) would land on one. The output may be inside the campaign folder, beside its experiment
     folders: ``labreduce run .`` in a campaign writes ``./reports``. Raw data is never written."""
     o = Path(out).resolve()
-    kind_folders = [o / k.dirname for k, _ in found]
+    kind_folders = [(o / k.dirname).resolve() for k, _ in found]  # resolved: a kind folder may be a symlink
     for d in (Path(folder).resolve() for _, folder in found):
         if any(w == d or d in w.parents for w in [o, *kind_folders]) or any(w in d.parents for w in kind_folders):
             raise InputError("the output folder would write into an experiment folder of the campaign (raw data "
