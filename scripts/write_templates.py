@@ -6,7 +6,7 @@
 from pathlib import Path
 
 from labreduce import kinds
-from labreduce.readers.workbook import write_template
+from labreduce.readers.template import write_template
 
 OUT = Path(__file__).resolve().parents[1] / "templates"
 

@@ -67,7 +67,7 @@ def test_kind_references_stay_in_the_kind_and_resolve():
         assert callable(k.reduce)
         assert k.add_arguments is None or callable(k.add_arguments)
         assert k.settings_from_args is None or callable(k.settings_from_args)
-        assert (k.schema is not None) == k.has_schema
+        assert (k.schema is not None) == k.has_schema  # known without importing: `template` lists it
         assert k.known_settings(), name
         assert k.references() == {}  # all resolved now, and kept
 

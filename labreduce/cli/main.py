@@ -40,7 +40,7 @@ COMMAND_GROUPS = {
 # What the commands of this module use, by reference (resolved on use: none of it is needed to parse arguments)
 RUN_CAMPAIGN = "labreduce.campaign.run:run_campaign"
 WRITE_KIND_OUTPUTS = "labreduce.campaign.run:write_kind_outputs"
-WRITE_TEMPLATE = "labreduce.readers.workbook:write_template"
+WRITE_TEMPLATE = "labreduce.readers.template:write_template"
 DUMPS_JSON = "labreduce.core.io:dumps_json"
 
 

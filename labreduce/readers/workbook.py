@@ -535,6 +535,10 @@ def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
         f, rows = raw[s.name]
         where = {"file": str(f), "sheet": s.name if f.suffix.lower() != ".csv" else s.name}
         df = _table_from_rows(rows, s, where, flags)
+        if s.required and df.empty:  # a blank template: "no runs", never a crash further down (issue 19)
+            raise InputError("no data rows under the header", expected=f"one row per record in sheet '{s.name}' "
+                             "(a blank template's example rows are on its 'example' sheet, which is never read)",
+                             **where)
         df.attrs["file"] = str(f)
         df.attrs["sheet"] = s.name
         out[s.name] = df
@@ -545,71 +549,6 @@ def row_error(df: pd.DataFrame, i: int, column: str | None, message: str, **kw) 
     """An :class:`InputError` for row position ``i`` of a sheet DataFrame read by :func:`read_workbook`."""
     row = int(df["_row"].iloc[i]) if "_row" in df.columns else None
     return InputError(message, file=df.attrs.get("file"), sheet=df.attrs.get("sheet"), row=row, column=column, **kw)
-
-
-def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
-    """Write the blank data-entry workbook for ``schema``: an instructions sheet, then one sheet per table."""
-    import openpyxl  # heavy optional dependency, loaded only when a template is written
-    from openpyxl.styles import Font, PatternFill
-    from openpyxl.comments import Comment  # heavy: loaded only when a workbook is read
-
-    wb = openpyxl.Workbook()
-    ws = wb.active
-    ws.title = "instructions"
-    ws["A1"] = f"labreduce data-entry workbook: {schema.kind}"
-    ws["A1"].font = Font(bold=True, size=14)
-    r = 3
-    for line in schema.instructions.strip().splitlines():
-        ws.cell(row=r, column=1, value=line)
-        r += 1
-    r += 1
-    for s in schema.sheets:
-        ws.cell(row=r, column=1, value=f"Sheet '{s.name}'" + ("" if s.required else " (optional)")).font = Font(bold=True)
-        r += 1
-        if s.description:
-            ws.cell(row=r, column=1, value=s.description)
-            r += 1
-        for c in s.columns:
-            unit = HEADER_UNITS.get(c.unit, c.unit) if c.unit else "-"
-            extra = []
-            if not c.required or c.blank_ok:
-                extra.append("may be blank" if c.blank_ok else "optional")
-            if c.default is not None:
-                extra.append(f"default {c.default}")
-            if c.choices:
-                extra.append("one of " + "/".join(map(str, c.choices)))
-            if c.bounds_text():
-                extra.append(c.bounds_text())
-            ws.cell(row=r, column=2, value=c.header)
-            ws.cell(row=r, column=3, value=unit)
-            ws.cell(row=r, column=4, value=c.description + (f" ({'; '.join(extra)})" if extra else ""))
-            r += 1
-        r += 1
-    ws.column_dimensions["A"].width = 30
-    ws.column_dimensions["B"].width = 22
-    ws.column_dimensions["D"].width = 90
-    fill = PatternFill("solid", fgColor="DDEBF7")
-    for s in schema.sheets:
-        sh = wb.create_sheet(s.name)
-        for j, c in enumerate(s.columns, start=1):
-            cell = sh.cell(row=1, column=j, value=c.header)
-            cell.font = Font(bold=True)
-            cell.fill = fill
-            if c.description:
-                cell.comment = Comment(c.description, "labreduce")
-            sh.column_dimensions[_col_letter(j - 1)].width = max(12, len(c.header) + 2)
-        for i, ex in enumerate(s.example_rows, start=2):
-            for j, c in enumerate(s.columns, start=1):
-                if c.header in ex:
-                    sh.cell(row=i, column=j, value=ex[c.header])
-    wb.properties.creator = "labreduce"
-    fixed = datetime(2020, 1, 1)
-    wb.properties.created = fixed
-    wb.properties.modified = fixed
-    with atomic_path(dest, suffix=".xlsx") as tmp:
-        wb.save(tmp)
-        _fix_zip_times(tmp)
-    return Path(dest)
 
 
 def write_workbook(dest: str | Path, sheets: dict[str, pd.DataFrame]) -> Path:

@@ -18,7 +18,7 @@ _ENTRY = "labreduce.kinds.indentation.entry"
 
 KIND = register(ExperimentKind(
     name="indentation", title="Nano-indentation: Young's modulus and hardness (Oliver-Pharr)",
-    reduce=f"{_ENTRY}:reduce_indentation", schema="labreduce.kinds.indentation.schema:SCHEMA",
+    reduce=f"{_ENTRY}:reduce_indentation", schema=None,  # instrument exports, no data-entry workbook
     folder="characterisation/indentation", order=6, add_arguments=f"{_ENTRY}:add_arguments",
     settings_from_args=f"{_ENTRY}:settings_from_args",
     help="Fit the unloading branch of every load-displacement curve (CSV/TXT per indent, or one XLSX sheet per "
