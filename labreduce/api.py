@@ -15,11 +15,11 @@ raises :class:`~labreduce.core.errors.InputError` naming file, sheet, row and co
 """
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 
 from labreduce import kinds
 from labreduce.core.errors import InputError
+from labreduce.core.names import did_you_mean
 from labreduce.readers.psd import read_psd as _read_psd
 
 __all__ = ["reduce", "read_psd", "kinds_available"]
@@ -33,10 +33,9 @@ def kinds_available() -> dict[str, str]:
 def _kind(name: str):
     known = kinds.discover()
     if name not in known:
-        close = difflib.get_close_matches(str(name), list(known), n=3, cutoff=0.5)
-        hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+        hint = did_you_mean(name, known)
         raise InputError(f"unknown experiment kind '{name}'", field="kind",
-                         expected=hint + "one of " + ", ".join(known))
+                         expected=(hint + " " if hint else "") + "one of " + ", ".join(known))
     return known[name]
 
 

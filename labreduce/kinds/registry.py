@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from labreduce.core.errors import InputError
+from labreduce.core.names import did_you_mean
 from labreduce.core.lazy import forward_attributes, is_reference, resolve  # noqa: F401 (the kinds' helpers)
 
 
@@ -168,8 +169,9 @@ def route_settings(settings: dict) -> Callable[[ExperimentKind], dict]:
     if all(v is not None for v in known.values()):
         everyone = set().union(*known.values())
         for key in sorted(set(settings) - everyone):
+            hint = did_you_mean(key, everyone)
             raise InputError("unknown setting: no experiment kind uses it", field=key,
-                             expected="one of " + ", ".join(sorted(everyone)))
+                             expected=(hint + " " if hint else "") + "one of " + ", ".join(sorted(everyone)))
     return lambda kind: {k: v for k, v in settings.items()
                          if known.get(kind.name) is None or k in known[kind.name]}
 

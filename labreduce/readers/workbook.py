@@ -27,6 +27,7 @@ import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.io import atomic_path
+from labreduce.core.names import closest, did_you_mean
 from labreduce.core.units import HEADER_UNITS, Q_
 from labreduce.readers import text as T
 
@@ -398,17 +399,31 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
                     break
         if idx is None:
             if col.required:
-                raise InputError("missing column", column=col.header,
-                                 expected="headers " + ", ".join(c.header for c in sheet.columns if c.required),
-                                 **where)
+                raise _missing_column(col, sheet, [h for i, h in enumerate(norm) if h and i not in used], where)
             continue
         used.add(idx)
         mapping[col.header] = (idx, conv[0], conv[1])
     extra = [h for i, h in enumerate(norm) if h and i not in used]
     if extra:
+        absent = [c.header for c in sheet.columns if c.header not in mapping]
+        hints = [f"'{h}': {did_you_mean(h, absent)}" for h in extra if did_you_mean(h, absent)]
         flags.append(Flag("ignored_columns", _where_text(where), "columns not in the template ignored: "
-                          + ", ".join(extra), level="info"))
+                          + ", ".join(extra) + ("; " + "; ".join(hints) if hints else ""),
+                          level="warning" if hints else "info"))
     return mapping
+
+
+def _missing_column(col: Column, sheet: Sheet, unrecognised: list[str], where: dict) -> InputError:
+    """The error for a required column not found: the header that was probably meant for it, with "did you
+    mean", when one of the unrecognised headers is close (issue 19)."""
+    expected = [c.header for c in sheet.columns]
+    for h in unrecognised:
+        if col.header in closest(h, expected):
+            return InputError(f"header '{h}' not recognised", column=h, got=h,
+                              expected=did_you_mean(h, expected) + f" (missing column '{col.header}')", **where)
+    tail = f"; headers not recognised: {', '.join(unrecognised)}" if unrecognised else ""
+    return InputError("missing column", column=col.header, expected="headers " + ", ".join(
+        c.header for c in sheet.columns if c.required) + tail, **where)
 
 
 def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dict,
