@@ -38,7 +38,8 @@ def test_run_dot_writes_reports_beside_the_experiment_folders(tmp_path, monkeypa
     assert "flags: none" in out
     # a rerun reads the same campaign (the reports folder is not an experiment folder) and gives the same PDF
     pdf = (camp / "reports" / "porosimetry_report.pdf").read_bytes()
-    assert run_cli("run", ".", "--no-report", capsys=capsys)[0] == 0
+    code, out, _ = run_cli("run", ".", "--no-report", capsys=capsys)
+    assert code == 0 and "reports: none (--no-report)" in out  # the PDFs of the earlier run are not "written"
     assert (camp / "reports" / "porosimetry_report.pdf").read_bytes() == pdf
 
 

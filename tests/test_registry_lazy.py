@@ -60,11 +60,9 @@ def test_kind_references_stay_in_the_kind_and_resolve():
 
     for name, k in kinds.discover().items():
         package = f"labreduce.kinds.{name}"
-        refs = k.references()
-        assert refs.get("reduce", "").startswith(package + "."), (name, refs)
-        for field, ref in refs.items():
+        for field, ref in k.references().items():  # those not resolved yet (another test may have used some)
             assert ref.startswith(package + "."), (name, field, ref)
-        assert callable(k.reduce)
+        assert callable(k.reduce) and k.reduce.__module__.startswith(package + "."), name
         assert k.add_arguments is None or callable(k.add_arguments)
         assert k.settings_from_args is None or callable(k.settings_from_args)
         assert (k.schema is not None) == k.has_schema  # known without importing: `template` lists it

@@ -144,9 +144,11 @@ def campaign_flags(summary: dict, out: Path) -> list[dict]:
 
 
 def written_reports(summary: dict, out: Path) -> list[Path]:
-    """The PDF reports a run wrote: each kind's and the campaign's (hooks), in the order written."""
+    """The PDF reports a run wrote: each kind's, then the campaign's (the summary hook's ``campaign_report``); a PDF
+    left in ``out`` by an earlier run is not listed."""
     paths = [out / p for e in summary["experiments"] for p in e.get("written", []) if p.endswith(".pdf")]
-    paths += sorted(p for p in out.glob("*.pdf") if p not in paths)
+    if summary.get("campaign_report"):
+        paths.append(out / summary["campaign_report"])
     return paths
 
 
