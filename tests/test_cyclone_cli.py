@@ -188,8 +188,12 @@ def test_pass_of_unknown_test(camp, capsys, tmp_path):
 def test_template_has_table_6_4_geometry_and_reduces(tmp_path, capsys):
     import openpyxl
 
+    from labreduce import kinds
+    from template_helpers import fill_from_examples
+
     t = tmp_path / "cyc.xlsx"
     assert main(["template", "cyclone", "-o", str(t)]) == 0
+    fill_from_examples(t, kinds.get("cyclone").schema)  # the example rows are on the 'example' sheet (issue 19)
     wb = openpyxl.load_workbook(t)
     ws = wb["cyclone"]
     hdr = [c.value for c in ws[1]]

@@ -131,7 +131,9 @@ def test_template_round_trip(tmp_path, capsys):
     assert {"runs", "materials", "sit_calibration", "sieve_analysis"} <= set(wb.sheetnames)
     from labreduce.kinds.impact import SCHEMA, reduce
     from labreduce.readers.workbook import read_workbook
+    from template_helpers import fill_from_examples
 
+    fill_from_examples(t, SCHEMA)  # the example rows are on the 'example' sheet (issue 19): copy them in
     wbk = read_workbook(t, SCHEMA)
     assert list(wbk["runs"]["run_id"]) == ["F-W-355-v08"]
     res = reduce(t)
