@@ -10,6 +10,7 @@ import pandas as pd
 
 from labreduce import kernels as kmod
 from labreduce import pbm
+from labreduce.cli import studies
 from labreduce.cli.main import CommandError, emit, progress
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.io import save_figure, write_csv, write_json
@@ -201,3 +202,4 @@ def register(sub) -> None:
     c = ps.add_parser("cases", help="list the named cases")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_cases)
+    studies.add_commands(ps)
