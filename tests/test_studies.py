@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import threading
 
 import numpy as np
@@ -15,7 +16,7 @@ from labreduce import pbm
 from labreduce.cli.main import main
 from labreduce.core.errors import InputError
 from labreduce.pbm.kernels import from_kernel_set
-from labreduce.studies import sampling
+from labreduce.studies import sampling, sweep
 from labreduce.studies.engine import dask_client, run_tasks
 from labreduce.studies.predict import band, predict
 
@@ -180,3 +181,57 @@ def test_cli_predict_without_covariance_runs_fixed_and_says_so(tmp_path, capsys)
     assert b["p05"] == b["p95"] and doc["succeeded"] == 2
     assert (tmp_path / "out" / "prediction_bands.png").is_file()
     assert (tmp_path / "out" / "prediction.json").is_file()
+
+
+# ------------------------------------------------------------------------------------------------ sweeps
+
+def _sweep_file(tmp_path, fields: str, base='base_case = "cfb-3"') -> str:
+    f = tmp_path / "sweep.toml"
+    f.write_text(f'{base}\n[numerics]\nscheme = "fast"\ndt_s = 600.0\nn_classes = 20\nt_days = 0.05\n'
+                 f'[fields]\n{fields}\n')
+    return str(f)
+
+
+def test_set_field_paths_and_aliases():
+    raw = pbm.get_case("cfb-3")
+    assert sweep.set_field(raw, "u_jet", 70.0)["units"][0]["u_jet"] == 70.0
+    assert sweep.set_field(raw, "units.cyclone.d_cyc", 0.05)["units"][1]["d_cyc"] == 0.05
+    assert sweep.set_field(raw, "units[2].h_rec", 0.7)["units"][2]["h_rec"] == 0.7
+    assert sweep.set_field(raw, "chi", 10.0)["material"]["breakability"] == 10.0
+    assert sweep.set_field(raw, "inventory", 4.0)["initial_psd"]["mass_kg"] == 4.0
+    assert sweep.set_field(raw, "simulation.hydrodynamics", "segment")["simulation"]["hydrodynamics"] == "segment"
+    assert raw["units"][0]["u_jet"] == 55.0  # the base is not touched
+    for bad in ("units.cyclone.d_cyclone", "material.colour", "nonsense.x", "units.dryer.h", "kernels.c_foo"):
+        with pytest.raises(InputError, match=f"sweep field '{re.escape(bad)}' does not exist"):
+            sweep.set_field(raw, bad, 1.0)
+    with pytest.raises(InputError, match="cannot take the value"):
+        sweep.set_field(raw, "material.breakability", -1.0)
+    with pytest.raises(InputError, match="schedule"):
+        sweep.set_field(pbm.get_case("validation"), "u_jet", 40.0)
+
+
+def test_sweep_grid_on_dask_tidy_table_and_physics(tmp_path, client):
+    spec = sweep.load_sweep(_sweep_file(tmp_path, 'u_jet = [40.0, 70.0]\n"material.breakability" = [1.0, 10.0]'))
+    assert spec.points() == [{"u_jet": 40.0, "material.breakability": 1.0}, {"u_jet": 40.0,
+                             "material.breakability": 10.0}, {"u_jet": 70.0, "material.breakability": 1.0},
+                             {"u_jet": 70.0, "material.breakability": 10.0}]
+    res = sweep.run_sweep(spec, client=client)
+    w = res.wide()
+    assert list(w["status"]) == ["ok"] * 4
+    att = w["attrition_total_kg"].to_numpy()
+    # attrition rises with the jet velocity and with the breakability (Eq 6-43: both multiply R_jet)
+    assert att[2] > att[0] and att[3] > att[1] and att[1] > att[0] and att[3] > att[2]
+    t = res.table()
+    assert len(t) == 4 * len(sweep.SCALARS) and set(t.columns) >= {"point", "u_jet", "outcome", "value", "unit"}
+    paths = res.write(tmp_path / "out")
+    assert (tmp_path / "out" / "sweep.csv").is_file() and (tmp_path / "out" / "sweep_bed_d32_um.png").is_file()
+    assert len([p for p in paths if p.suffix == ".png"]) == len(sweep.SCALARS)
+
+
+def test_cli_sweep_unknown_field_exit_2(tmp_path, capsys):
+    f = _sweep_file(tmp_path, '"units.cyclone.d_cyclone" = [0.04, 0.05]')
+    assert main(["pbm", "sweep", "--config", f]) == 2
+    assert "units.cyclone.d_cyclone" in capsys.readouterr().err
+    f = _sweep_file(tmp_path, 'u_jet = [40.0]', base='base_case = "cfb-3"\nmode = "zip"\nbogus = 1')
+    assert main(["pbm", "sweep", "--config", f]) == 2
+    assert "bogus" in capsys.readouterr().err

@@ -14,6 +14,7 @@ from labreduce.core.errors import InputError
 from labreduce.pbm.config import load_toml
 from labreduce.studies import sampling
 from labreduce.studies.predict import DEFAULT_ACCURACY, numerics, predict
+from labreduce.studies.sweep import load_sweep, run_sweep
 
 
 def _raw_config(args) -> tuple[dict, str | None]:
@@ -81,6 +82,23 @@ def cmd_predict(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    spec = load_sweep(args.config)
+    kfile = args.kernels or spec.kernels_path
+    kernels, src = None, f"thesis {spec.base.get('kernel_set', 'table6-4')}"
+    if kfile:
+        ks = sampling.load_kernel_file(kfile)
+        dist = sampling.distribution(ks, (spec.base.get("material") or {}).get("name", "F-CLC"),
+                                     kernel_set=spec.base.get("kernel_set", "table6-4"))
+        kernels, src = dist.central, f"file {kfile} (central values)"
+    res = run_sweep(spec, kernels, kernel_source=src, workers=args.workers, scheduler=args.scheduler,
+                    processes=not args.threads, progress=progress)
+    if args.out:
+        res.write(Path(args.out))
+    emit(args, res.to_json(), res.report())
+    return 0
+
+
 def add_commands(ps) -> None:
     """Add ``predict`` (and the other study commands) to the ``pbm`` sub-command parser ``ps``."""
     p = ps.add_parser("predict", help="prediction with uncertainty bands from the kernel covariance (Dask)",
@@ -103,3 +121,15 @@ def add_commands(ps) -> None:
                                                 "prediction_bed_q3.csv, prediction_bands.png")
     p.add_argument("--json", action="store_true", help="print the JSON result")
     p.set_defaults(func=cmd_predict)
+    s = ps.add_parser("sweep", help="parameter sweep over any flowsheet fields (Dask)",
+                      description="Run the PBM over a grid (or zip) of values of any flowsheet fields given in a "
+                                  "sweep TOML file (u_jet, d_or, breakability, inventory, cyclone geometry, "
+                                  "simulation and model options; see labreduce.studies.sweep) and write one tidy "
+                                  "table (CSV; Parquet too when pyarrow is installed) and a figure per outcome. "
+                                  "Exit 2 for a field that does not exist (named) or a value it cannot take.")
+    s.add_argument("--config", required=True, metavar="SWEEP.toml", help="the sweep file")
+    s.add_argument("--kernels", metavar="FILE", help="kernel file (central values; overrides the sweep file's)")
+    _engine_args(s)
+    s.add_argument("--out", metavar="DIR", help="write sweep.csv, sweep_wide.csv, sweep.json, sweep_*.png")
+    s.add_argument("--json", action="store_true", help="print the JSON result")
+    s.set_defaults(func=cmd_sweep)
