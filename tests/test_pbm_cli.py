@@ -163,7 +163,9 @@ def test_validate_command_on_example_campaign(tmp_path, capsys):
                "--history", str(wb), "--dt", "600", "--out", str(tmp_path), "--json"])
     assert rc == 0
     doc = json.loads(capsys.readouterr().out)
-    v = doc["validation"]
+    # the bundled final PSD is the model's own output plus noise: a pipeline check, never called a validation
+    assert "validation" not in doc and doc["final_psd"] == "synthetic"
+    v = doc["synthetic_check"]
     assert set(v) >= {"e_d_av_percent", "e_d_saut_percent", "max_abs_dQ3_percent"}
     assert doc["history_segments"] == 13 and doc["run"]["t_days"] == pytest.approx(67.01, abs=0.01)
     assert doc["run"]["mass_balance_rel_error"] < 1e-9

@@ -1,24 +1,20 @@
-"""``labreduce pbm``: run the population balance model (cases or TOML flowsheets), validate kernels against a
-measured final bed PSD, list the named cases."""
+"""``labreduce pbm``: run the population balance model (cases or TOML flowsheets), list the named cases; the
+study commands (predict, sweep, validate) are added from :mod:`labreduce.cli.studies`."""
 from __future__ import annotations
 
 import sys
 import warnings
 from pathlib import Path
 
-import pandas as pd
-
 from labreduce import kernels as kmod
 from labreduce import pbm
 from labreduce.cli import studies
 from labreduce.cli.main import CommandError, emit, progress
 from labreduce.core.errors import Flag, InputError
-from labreduce.core.io import save_figure, write_csv, write_json
 from labreduce.kernels import check_validity
-from labreduce.kinds.jet.validation import history_material, validate
 from labreduce.pbm import cases
 from labreduce.pbm.grid import choose_grid
-from labreduce.pbm.kernels import from_kernel_set, thesis_kernels
+from labreduce.pbm.kernels import from_kernel_set
 from labreduce.pbm.model import build, run
 
 
@@ -128,28 +124,6 @@ def _run(args, cfg) -> int:
     return 0
 
 
-def cmd_validate(args) -> int:
-    k, ks, src = _kernels(args, material=history_material(args.history))
-    if k is None:
-        k, src = thesis_kernels("table6-2"), "thesis Table 6-2"
-    v = validate(args.initial_psd, args.final_psd, args.history, k, scheme=args.scheme, dt=args.dt,
-                 kernel_source=src, progress=progress)
-    if args.strict and ks is not None:
-        _check_validity(ks, v.run.segments, True, v.run.model.cfg)
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        write_json(out / "validation.json", v.to_json())
-        save_figure(v.figure(), out / "validation_psd.png")
-        e = v.edges_um
-        write_csv(out / "validation_psd.csv", pd.DataFrame({"size_lo_um": e[:-1], "size_hi_um": e[1:],
-                                                            "initial": v.x_initial, "final_measured":
-                                                            v.x_final_measured, "final_pbm":
-                                                            v.x_final_predicted}))
-    emit(args, v.to_json(), v.report())
-    return 0
-
-
 def cmd_cases(args) -> int:
     names = cases.case_names()
     emit(args, {"cases": names}, "\n".join(cases.describe(n) for n in names))
@@ -186,19 +160,6 @@ def register(sub) -> None:
     r.add_argument("--strict", action="store_true", help="operating conditions outside the kernels' validity "
                                                          "ranges are errors (exit 2)")
     r.set_defaults(func=cmd_run)
-    v = ps.add_parser("validate", help="predicted against measured final bed PSD (Eq 6-77, max |dQ3|)",
-                      description="Run the FB model over a jet campaign's history from the measured initial bed "
-                                  "PSD and compare with the measured final PSD.")
-    v.add_argument("--kernels", metavar="K", help="kernel file (default: thesis Table 6-2 set)")
-    v.add_argument("--initial-psd", required=True, metavar="FILE", help="CSV size_um,volume_percent")
-    v.add_argument("--final-psd", required=True, metavar="FILE", help="CSV size_um,volume_percent")
-    v.add_argument("--history", required=True, metavar="JET_WORKBOOK", help="jet campaign workbook (weighings, setup)")
-    v.add_argument("--scheme", choices=("thesis", "fast"), default="fast")
-    v.add_argument("--dt", type=float, metavar="S")
-    v.add_argument("--out", metavar="DIR")
-    v.add_argument("--json", action="store_true")
-    v.add_argument("--strict", action="store_true")
-    v.set_defaults(func=cmd_validate)
     c = ps.add_parser("cases", help="list the named cases")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_cases)

@@ -15,6 +15,8 @@ from labreduce.pbm.config import load_toml
 from labreduce.studies import sampling
 from labreduce.studies.predict import DEFAULT_ACCURACY, numerics, predict
 from labreduce.studies.sweep import load_sweep, run_sweep
+from labreduce.studies.validate import validate_exp1
+from labreduce.kinds.jet.validation import history_material
 
 
 def _raw_config(args) -> tuple[dict, str | None]:
@@ -99,6 +101,26 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    material = history_material(args.history)
+    if args.kernels:
+        ks = sampling.load_kernel_file(args.kernels)
+        dist = sampling.distribution(ks, material, kernel_set="table6-2", source=f"file {args.kernels}")
+    else:
+        dist = sampling.distribution(None, kernel_set="table6-2", source="thesis Table 6-2")
+    synthetic = True if args.synthetic else None
+    v = validate_exp1(args.history, dist, initial_psd=args.initial_psd, final_psd=args.final_psd,
+                      samples=args.samples, seed=args.seed, scheme=args.scheme, dt=args.dt, synthetic=synthetic,
+                      workers=args.workers, scheduler=args.scheduler, processes=not args.threads, progress=progress)
+    if v.synthetic_final:
+        print("labreduce: note: the final PSD is SYNTHETIC (model output plus noise): a pipeline check, not a "
+              "validation", file=sys.stderr)
+    if args.out:
+        v.write(Path(args.out))
+    emit(args, v.to_json(), v.report())
+    return 0
+
+
 def add_commands(ps) -> None:
     """Add ``predict`` (and the other study commands) to the ``pbm`` sub-command parser ``ps``."""
     p = ps.add_parser("predict", help="prediction with uncertainty bands from the kernel covariance (Dask)",
@@ -133,3 +155,26 @@ def add_commands(ps) -> None:
     s.add_argument("--out", metavar="DIR", help="write sweep.csv, sweep_wide.csv, sweep.json, sweep_*.png")
     s.add_argument("--json", action="store_true", help="print the JSON result")
     s.set_defaults(func=cmd_sweep)
+    v = ps.add_parser("validate", help="PBM against EXP 1: loss-rate history (Fig 6-11), final bed sizes with "
+                                       "bands, Eq 6-77 against a final PSD",
+                      description="Run the FB model (validation case, Table 6-2) over a jet campaign's history and "
+                                  "compare the loss rate of every weighing interval with the weighings reduced by "
+                                  "the jet kind (thesis Fig 6-11); report the predicted final bed d_av and d_Saut "
+                                  "with 5-95 %% bands from the kernel covariance (--kernels, --samples) and the Eq "
+                                  "6-77 errors against --final-psd. A final PSD marked SYNTHETIC in its header (or "
+                                  "--synthetic) is reported as a pipeline check, never as a validation.")
+    v.add_argument("--history", required=True, metavar="JET_WORKBOOK", help="jet campaign workbook (weighings, "
+                                                                            "set-up)")
+    v.add_argument("--initial-psd", metavar="FILE", help="CSV size_um,volume_percent (default: the validation "
+                                                         "case's reconstructed EXP 1 bed)")
+    v.add_argument("--final-psd", metavar="FILE", help="measured final bed PSD, CSV size_um,volume_percent")
+    v.add_argument("--synthetic", action="store_true", help="label the final PSD synthetic whatever its header")
+    v.add_argument("--kernels", metavar="K", help="kernel file (default: thesis Table 6-2 set, no covariance)")
+    v.add_argument("--samples", type=int, default=0, metavar="N", help="kernel draws for the bands (default 0)")
+    v.add_argument("--seed", type=int, default=0, metavar="S")
+    v.add_argument("--scheme", choices=("thesis", "fast"), default="fast")
+    v.add_argument("--dt", type=float, default=60.0, metavar="S", help="time step [s] (default 60)")
+    _engine_args(v)
+    v.add_argument("--out", metavar="DIR")
+    v.add_argument("--json", action="store_true")
+    v.set_defaults(func=cmd_validate)

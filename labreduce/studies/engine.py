@@ -73,7 +73,10 @@ def run_tasks(fn: Callable, payloads: Sequence, *, workers: int | None = None, s
     """Run ``fn(payload)`` for every payload on Dask; results in payload order, one retry per task.
 
     ``client``: an existing ``dask.distributed.Client`` to use (otherwise one is made from ``workers``,
-    ``scheduler``, ``processes``). ``progress``: a tqdm-like factory (``progress(total=..., desc=...)``)."""
+    ``scheduler``, ``processes``); ``workers=0``: in this process, one task after the other, without Dask (a
+    campaign hook's single run). ``progress``: a tqdm-like factory (``progress(total=..., desc=...)``)."""
+    if workers == 0 and not scheduler and client is None:
+        return _run_serial(fn, payloads, progress, desc)
     if client is not None:
         return _run(client, fn, payloads, progress, desc, {"engine": "dask.distributed", "scheduler": "given client"})
     with dask_client(workers, scheduler, processes) as c:
@@ -119,6 +122,28 @@ def _run(client, fn, payloads, progress, desc, engine) -> EngineRun:
         bar.close()
     out.failures.sort(key=lambda d: d["index"])
     out.retried.sort(key=lambda d: d["index"])
+    return out
+
+
+def _run_serial(fn, payloads, progress, desc) -> EngineRun:
+    out = EngineRun([None] * len(payloads), engine={"engine": "serial (no Dask)", "workers": 0})
+    bar = progress(total=len(payloads), desc=desc, unit="run") if progress else None
+    for i, p in enumerate(payloads):
+        errs = []
+        for _ in range(2):
+            try:
+                out.results[i] = fn(p)
+                break
+            except Exception as e:  # noqa: BLE001 - a task's failure is reported, as on Dask
+                errs.append(f"{type(e).__name__}: {e}")
+        if out.results[i] is None:
+            out.failures.append({"index": i, "errors": errs})
+        elif errs:
+            out.retried.append({"index": i, "error": errs[0]})
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
     return out
 
 
