@@ -296,7 +296,7 @@ def validate_exp1(history, dist, *, initial_psd=None, final_psd=None, samples: i
         raise InputError("the number of samples must not be negative", field="--samples", got=samples)
     raw = validation_config(history, initial_psd)
     cfg = parse(raw)
-    iv = reduce_workbook(Path(history)).intervals
+    iv = reduce_workbook(Path(history), sensitivity=False).intervals  # the intervals only: no sensitivity table
     cols = ["t_start_s", "t_end_s", "dt_s", "dm_kg", "cum_loss_kg", "bed_mass_kg", "rate_per_s", "measured",
             "phase", "u_jet_m_s", "d_or_m", "segment"]
     w = iv[cols].copy()
