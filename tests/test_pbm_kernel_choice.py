@@ -48,4 +48,8 @@ def test_jet_report_carries_the_pbm_validation_section():
         assert e[k] >= 0
     # Eq 6-77 from the reported diameters
     assert e["e_d_av_percent"] == pytest.approx(abs(e["d_av_exp_um"] - e["d_av_sim_um"]) / e["d_av_exp_um"] * 100)
-    assert any("PBM validation" in s.title for s in r.report_sections())
+    # the bundled final PSD is marked SYNTHETIC (model output plus noise): a pipeline check, never a validation
+    assert v.synthetic
+    titles = [s.title for s in r.report_sections()]
+    assert any("SYNTHETIC final PSD (not a validation)" in t for t in titles)
+    assert not any("PBM validation" in t for t in titles)

@@ -29,6 +29,7 @@ from labreduce.core.io import save_figure, write_csv, write_json
 from labreduce.kinds.jet.reduction import reduce_workbook
 from labreduce.kinds.jet.validation import (d_av_um, d_saut_um, history_from_jet_workbook, max_abs_dq3,
                                             relative_error_percent)
+from labreduce.kinds.jet.validation import is_synthetic_psd as is_synthetic  # one reading of the mark
 from labreduce.pbm import cases, parse, run_config
 from labreduce.pbm.model import rebin_fractions
 from labreduce.readers.psd import bed_psd_classes
@@ -40,20 +41,6 @@ D_SAUT_TABLE_6_2_UM = 126.1
 D_SAUT_MEASURED_BEFORE_UM = 109.4
 SYNTHETIC_NOTE = ("SYNTHETIC final PSD (model output plus noise): a check of the pipeline, not a validation; "
                   "the errors below say nothing about the model")
-
-
-def is_synthetic(path) -> bool:
-    """True when a bed-PSD file's comment header says it is synthetic (the generator's mark)."""
-    try:
-        with open(path, encoding="utf-8", errors="replace") as f:
-            for line in f:
-                if not line.lstrip().startswith("#"):
-                    break
-                if "synthetic" in line.lower():
-                    return True
-    except OSError:
-        return False
-    return False
 
 
 def validation_config(history, initial_psd=None) -> dict:

@@ -150,14 +150,16 @@ def figure_validation_psd(v):
 
     e = v.edges_um[1:]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for x, lab, st in ((v.x_initial, "initial (measured)", ":"), (v.x_final_measured, "final (measured)", "-"),
+    synth = getattr(v, "synthetic", False)
+    final = "final (SYNTHETIC: model + noise)" if synth else "final (measured)"
+    for x, lab, st in ((v.x_initial, "initial (measured)", ":"), (v.x_final_measured, final, "-"),
                        (v.x_final_predicted, "final (PBM)", "--")):
         ax.plot(e, np.cumsum(x) / np.sum(x) * 100, st, label=lab)
     ax.set_xscale("log")
     ax.set_xlabel("particle size [um]")
     ax.set_ylabel("cumulative volume Q3 [%]")
     er = v.errors
-    ax.set_title(f"e(d_av) {er['e_d_av_percent']:.1f} %, e(d_Saut) {er['e_d_saut_percent']:.1f} %, "
+    ax.set_title(("SYNTHETIC final PSD, pipeline check: " if synth else "") + f"e(d_av) {er['e_d_av_percent']:.1f} %, e(d_Saut) {er['e_d_saut_percent']:.1f} %, "
                  f"max|dQ3| {er['max_abs_dQ3_percent']:.1f} pp", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend()

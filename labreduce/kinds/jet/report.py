@@ -321,11 +321,19 @@ def validation_section(v) -> Section:
                         "e [%]": e["e_d_saut_percent"]},
                        {"quantity": "max |dQ3| [pp]", "measured": float("nan"), "PBM": float("nan"),
                         "e [%]": e["max_abs_dQ3_percent"]}])
-    return Section("PBM validation of the kernels (thesis 6.3.1)", [
+    synth = getattr(v, "synthetic", False)
+    if synth:
+        df = df.rename(columns={"measured": "synthetic"})
+    note = (" The final PSD is SYNTHETIC (the model's own output plus noise): this is a check of the pipeline, "
+            "not a validation, and the errors say nothing about the model." if synth else "")
+    return Section("PBM pipeline check against a SYNTHETIC final PSD (not a validation)" if synth else
+                   "PBM validation of the kernels (thesis 6.3.1)", [
         Paragraph(f"The FB population balance model was run over the campaign's operating history "
                   f"({len(v.history)} segments, {v.run.t_end_s / 86400:.4g} days) from the measured "
                   f"initial bed PSD on its {len(v.edges_um) - 1} laser-diffraction classes, with the "
-                  f"kernels {v.run.model.kernel_source}."),
+                  f"kernels {v.run.model.kernel_source}.{note}"),
         Equation("e = |d_exp - d_sim| / d_exp x 100", "6-77"),
-        Table("Predicted against measured final bed PSD", df),
-        Figure("Cumulative bed PSD: initial, measured final and PBM final", figures.figure_validation_psd(v))])
+        Table("Predicted against SYNTHETIC final bed PSD" if synth else "Predicted against measured final bed PSD",
+              df),
+        Figure("Cumulative bed PSD: initial, SYNTHETIC final and PBM final" if synth else
+               "Cumulative bed PSD: initial, measured final and PBM final", figures.figure_validation_psd(v))])

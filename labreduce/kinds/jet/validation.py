@@ -47,6 +47,21 @@ def max_abs_dq3(x_a, x_b) -> float:
     return float(np.max(np.abs(qa - qb)) * 100.0)
 
 
+def is_synthetic_psd(path) -> bool:
+    """True when a bed-PSD file's comment header says SYNTHETIC (model output plus noise, as the bundled example
+    final PSD): such a comparison is a check of the pipeline, never a validation (issue 21)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if not line.lstrip().startswith("#"):
+                    break
+                if "synthetic" in line.lower():
+                    return True
+    except OSError:
+        return False
+    return False
+
+
 def history_from_jet_workbook(path) -> tuple[list[dict], dict]:
     """Operating history (schedule segments) and set-up of a jet-campaign workbook (read and validated by
     :func:`labreduce.kinds.jet.schema.read_jet_workbook`).
@@ -89,6 +104,11 @@ class ValidationResult:
     run: object
     history: list
     files: dict
+
+    @property
+    def synthetic(self) -> bool:
+        """The final PSD is marked synthetic: the errors check the pipeline, they validate nothing."""
+        return is_synthetic_psd(self.files.get("final_psd", ""))
 
     @property
     def errors(self) -> dict:
