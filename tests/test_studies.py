@@ -8,8 +8,13 @@ import math
 import re
 import threading
 
+import matplotlib
 import numpy as np
+import pandas as pd
 import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 from labreduce import kernels as kmod
 from labreduce import pbm
@@ -169,7 +174,7 @@ def test_cli_predict_without_covariance_runs_fixed_and_says_so(tmp_path, capsys)
     f = tmp_path / "k.json"
     f.write_text(json.dumps(kmod.thesis_kernels("simulation").to_dict()))
     rc = main(["pbm", "predict", "--case", "fb-2", "--samples", "2", "--kernels", str(f), "--scheme", "fast",
-               "--dt", "600", "--classes", "20", "--days", "0.05", "--workers", "1", "--threads", "--json",
+               "--dt", "600", "--classes", "20", "--days", "0.05", "--workers", "0", "--json",
                "--out", str(tmp_path / "out")])
     cap = capsys.readouterr()
     assert rc == 0
@@ -223,9 +228,14 @@ def test_sweep_grid_on_dask_tidy_table_and_physics(tmp_path, client):
     assert att[2] > att[0] and att[3] > att[1] and att[1] > att[0] and att[3] > att[2]
     t = res.table()
     assert len(t) == 4 * len(sweep.SCALARS) and set(t.columns) >= {"point", "u_jet", "outcome", "value", "unit"}
-    paths = res.write(tmp_path / "out")
-    assert (tmp_path / "out" / "sweep.csv").is_file() and (tmp_path / "out" / "sweep_bed_d32_um.png").is_file()
-    assert len([p for p in paths if p.suffix == ".png"]) == len(sweep.SCALARS)
+    res.write(tmp_path / "out", figures=False)
+    back = pd.read_csv(tmp_path / "out" / "sweep.csv")
+    assert len(back) == len(t) and set(back["outcome"]) == set(sweep.SCALARS)
+    figs = res.figures()
+    assert set(figs) == {f"sweep_{k}" for k in sweep.SCALARS}
+    ax = figs["sweep_attrition_total_kg"].axes[0]
+    assert len(ax.lines) == 2 and ax.get_xlabel() == "u_jet"  # one line per breakability
+    plt.close("all")
 
 
 def test_cli_sweep_unknown_field_exit_2(tmp_path, capsys):
@@ -235,3 +245,19 @@ def test_cli_sweep_unknown_field_exit_2(tmp_path, capsys):
     f = _sweep_file(tmp_path, 'u_jet = [40.0]', base='base_case = "cfb-3"\nmode = "zip"\nbogus = 1')
     assert main(["pbm", "sweep", "--config", f]) == 2
     assert "bogus" in capsys.readouterr().err
+
+
+def test_serial_runner_has_the_same_retry_rule():
+    _CALLS.clear()
+    er = run_tasks(_flaky, [0, 1, 2], workers=0)
+    assert er.results == [0, 10, None] and [r["index"] for r in er.retried] == [1]
+    assert er.failures[0]["index"] == 2 and len(er.failures[0]["errors"]) == 2
+
+
+def test_existing_cluster_by_scheduler_address(client):
+    er = run_tasks(_double, [1, 2, 3], scheduler=client.scheduler.address)
+    assert er.results == [2, 4, 6] and er.engine["scheduler"] == client.scheduler.address
+
+
+def _double(x):
+    return 2 * x

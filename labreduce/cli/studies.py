@@ -43,7 +43,7 @@ def _distribution(args, raw: dict):
 
 def _engine_args(p) -> None:
     p.add_argument("--workers", type=int, metavar="N", help="Dask workers of the local cluster (default: one per "
-                                                            "core)")
+                                                            "core; 0: in this process, without Dask)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster (e.g. tcp://host:8786)")
     p.add_argument("--threads", action="store_true", help="local cluster of threads in this process instead of "
                                                           "worker processes (small runs, tests)")

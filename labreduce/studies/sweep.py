@@ -247,9 +247,9 @@ class SweepResult:
             figs[f"sweep_{k}"] = fig
         return figs
 
-    def write(self, out) -> list[Path]:
+    def write(self, out, figures: bool = True) -> list[Path]:
         """``sweep.csv`` (tidy), ``sweep_wide.csv``, ``sweep.parquet`` when pyarrow is installed, ``sweep.json``,
-        ``sweep_<outcome>.png``."""
+        and (``figures``) ``sweep_<outcome>.png``."""
         import matplotlib.pyplot as plt  # heavy: loaded only when figures are drawn
 
         out = Path(out)
@@ -266,7 +266,7 @@ class SweepResult:
             t.astype({"status": str, "outcome": str, "unit": str}).to_parquet(tmp, index=False)
             tmp.replace(out / "sweep.parquet")
             paths.append(out / "sweep.parquet")
-        for name, fig in self.figures().items():
+        for name, fig in (self.figures() if figures else {}).items():
             paths.append(save_figure(fig, out / f"{name}.png"))
             plt.close(fig)
         return paths
