@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from labreduce import kernels as kmod
 from labreduce.pbm import cases
 from labreduce.studies import sampling
 from labreduce.studies.validate import (SYNTHETIC_NOTE, ValidationStudy, interval_rates, is_synthetic,
@@ -117,3 +118,22 @@ def test_end_to_end_over_the_example_history(tmp_path):
     assert jet["rate_predicted_per_s"].min() > porous["rate_predicted_per_s"].max()
     assert jet["rate_measured_per_s"].min() > porous["rate_measured_per_s"].max()
     assert doc["initial_bed"]["d_saut_um"] == pytest.approx(126.1, abs=0.05)
+
+
+@pytest.mark.skipif(not WORKBOOK.exists(), reason="example jet campaign not present")
+def test_final_size_bands_come_from_the_kernel_covariance():
+    doc = kmod.thesis_kernels("validation").to_dict()
+    for k in doc["kernels"]:
+        if k["type"] == "jet":
+            s = 0.3 * k["parameters"]["c_jet"]["value"]
+            k["covariance"] = {"names": ["c_jet"], "matrix": [[s * s]]}
+    dist = sampling.distribution(kmod.from_dict(doc), "F-CLC", kernel_set="table6-2")
+    v = validate_exp1(WORKBOOK, dist, samples=4, seed=3, dt=21600.0, workers=0)
+    b = v.size_bands()["d_av_um"]
+    assert len(v.samples) == 4 and b["p05"] < b["p95"]  # the jet's spread reaches the final bed
+    assert b["p05"] <= b["central"] * 1.001 and b["central"] <= b["p95"] * 1.001
+    # more jet attrition, smaller mass-mean bed: d_av falls as c_jet rises
+    cj = [dist.draw(i, 3).c_jet for i in range(4)]
+    dav = [s["d_av_um"] for s in sorted(v.samples, key=lambda s: s["index"])]
+    assert np.argmax(cj) == np.argmin(dav) and np.argmin(cj) == np.argmax(dav)
+    assert v.errors() is None and "validation" not in v.to_json()
