@@ -13,7 +13,7 @@ from labreduce.cli.main import CommandError, emit, progress
 from labreduce.core.errors import InputError
 from labreduce.pbm.config import load_toml
 from labreduce.studies import sampling
-from labreduce.studies.predict import DEFAULT_ACCURACY, numerics, predict
+from labreduce.studies.predict import DEFAULT_ACCURACY, numerics, predict, with_absolute_paths
 from labreduce.studies.sweep import load_sweep, run_sweep
 from labreduce.studies.validate import validate_exp1
 from labreduce.kinds.jet.validation import history_material
@@ -29,7 +29,7 @@ def _raw_config(args) -> tuple[dict, str | None]:
         return raw, None
     raw = load_toml(args.config)
     pbm.parse(raw, source=str(args.config))
-    return raw, str(args.config)
+    return with_absolute_paths(raw, args.config), str(args.config)
 
 
 def _distribution(args, raw: dict):

@@ -48,6 +48,16 @@ def numerics(raw: dict, *, accuracy: float | None = DEFAULT_ACCURACY, scheme: st
     return out
 
 
+def with_absolute_paths(raw: dict, source) -> dict:
+    """A copy of ``raw`` whose initial-PSD file path is absolute (a flowsheet file names it relative to itself;
+    the workers parse the mapping without knowing the file)."""
+    psd = raw.get("initial_psd") or {}
+    if not source or psd.get("kind") != "file" or not psd.get("path") or Path(psd["path"]).is_absolute():
+        return raw
+    out = {**raw, "initial_psd": {**psd, "path": str((Path(source).parent / psd["path"]).resolve())}}
+    return out
+
+
 def run_sample(payload: dict) -> dict:
     """One sample (runs on a Dask worker): parse the configuration, run the PBM with the drawn kernels, keep the
     outcomes."""

@@ -33,7 +33,7 @@ from labreduce.pbm import get_case, parse
 from labreduce.pbm.config import TOP_KEYS, load_toml
 from labreduce.studies.engine import run_tasks
 from labreduce.studies.outcomes import SCALARS
-from labreduce.studies.predict import numerics, run_sample
+from labreduce.studies.predict import numerics, run_sample, with_absolute_paths
 
 ALIASES = {"u_jet": "units.bed.u_jet", "d_or": "units.bed.d_or", "chi": "material.breakability",
            "breakability": "material.breakability", "inventory": "initial_psd.mass_kg",
@@ -144,7 +144,7 @@ def _spec(doc: dict, path: Path) -> SweepSpec:
         base = get_case(doc["base_case"])
     else:
         cfg_path = (path.parent / doc["base_config"]).resolve()
-        base = load_toml(cfg_path)
+        base = with_absolute_paths(load_toml(cfg_path), cfg_path)
     parse(base)
     mode = doc.get("mode", "grid")
     if mode not in ("grid", "zip"):
