@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
@@ -92,8 +93,9 @@ def _run(client, fn, payloads, progress, desc, engine) -> EngineRun:
     out = EngineRun(results, engine=engine)
     index = {}
     futures = []
+    run_id = uuid.uuid4().hex[:12]  # unique keys: a shared scheduler never hands back another run's result
     for i, p in enumerate(payloads):
-        f = client.submit(fn, p, pure=False, key=f"{desc}-{i}-a")
+        f = client.submit(fn, p, pure=False, key=f"{desc}-{run_id}-{i}-a")
         index[f.key] = i
         futures.append(f)
     bar = progress(total=n, desc=desc, unit="run") if progress else None
@@ -110,7 +112,7 @@ def _run(client, fn, payloads, progress, desc, engine) -> EngineRun:
             err = _error_text(f)
             if i not in first_error:  # retry once
                 first_error[i] = err
-                g = client.submit(fn, payloads[i], pure=False, key=f"{desc}-{i}-b")
+                g = client.submit(fn, payloads[i], pure=False, key=f"{desc}-{run_id}-{i}-b")
                 index[g.key] = i
                 pending.add(g)
             else:
