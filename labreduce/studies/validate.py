@@ -180,7 +180,8 @@ class ValidationStudy:
                  f"ln ratio {ls['rms_log_ratio']:.3g}; loss measured {ls['loss_measured_kg'] * 1e3:.4g} g, "
                  f"predicted {ls['loss_predicted_kg'] * 1e3:.4g} g",
                  f"  initial bed d_Saut {ini['d_saut_um']:.2f} um (Table 6-2 {D_SAUT_TABLE_6_2_UM} um; measured "
-                 f"before attrition {D_SAUT_MEASURED_BEFORE_UM} um, e = {ini['e_initial_vs_measured_before_percent']:.1f} %)"]
+                 f"before attrition {D_SAUT_MEASURED_BEFORE_UM} um, "
+                 f"e = {ini['e_initial_vs_measured_before_percent']:.1f} %)"]
         for k, lab in (("d_av_um", "d_av"), ("d_saut_um", "d_Saut")):
             b = s[k]
             lines.append(f"  predicted final {lab:<7} {b['central']:.2f} um (median {b['median']:.2f}, 5-95 % "
@@ -306,8 +307,7 @@ def validate_exp1(history, dist, *, initial_psd=None, final_psd=None, samples: i
         ef, xf = bed_psd_classes(final_psd)
         xm = xf if len(ef) == len(edges) and np.allclose(ef, edges, rtol=1e-6) else rebin_fractions(ef, xf, edges)
         synth = is_synthetic(final_psd) if synthetic is None else bool(synthetic)
+    files = {"history": str(history), "initial_psd": str(initial_psd or raw["initial_psd"].get("path", "table")),
+             "final_psd": None if final_psd is None else str(final_psd)}
     return ValidationStudy(w, edges, x0 / x0.sum(), central, [r for r in er.results[1:] if r is not None],
-                           dist.describe(), seed, {"history": str(history), "initial_psd": str(initial_psd or
-                                                                                                raw["initial_psd"].get("path", "table")),
-                                                   "final_psd": None if final_psd is None else str(final_psd)},
-                           xm, synth, list(er.failures), len(raw["schedule"]))
+                           dist.describe(), seed, files, xm, synth, list(er.failures), len(raw["schedule"]))
