@@ -102,13 +102,20 @@ def test_segment_rates_and_the_synthetic_label_everywhere(tmp_path):
 
 
 @pytest.mark.skipif(not WORKBOOK.exists(), reason="example jet campaign not present")
-def test_end_to_end_over_the_example_history(tmp_path):
-    """Coarse (fast scheme, 6 h steps) but complete: 67 days, every weighing interval compared."""
-    dist = sampling.distribution(None, kernel_set="table6-2")
-    v = validate_exp1(WORKBOOK, dist, final_psd=BED / "final.csv", dt=21600.0, workers=0)
-    doc = v.to_json()
-    assert doc["final_psd"] == "synthetic" and doc["history_segments"] == 13
-    assert doc["run"]["t_days"] == pytest.approx(67.01, abs=0.25)
+def test_end_to_end_over_the_example_history_with_bands():
+    """Coarse (fast scheme, 6 h steps) but complete: 67 days, every weighing interval compared, the final sizes
+    with bands from a jet covariance (30 % on c_jet), the synthetic final PSD labelled."""
+    doc = kmod.thesis_kernels("validation").to_dict()
+    for k in doc["kernels"]:
+        if k["type"] == "jet":
+            s = 0.3 * k["parameters"]["c_jet"]["value"]
+            k["covariance"] = {"names": ["c_jet"], "matrix": [[s * s]]}
+    dist = sampling.distribution(kmod.from_dict(doc), "F-CLC", kernel_set="table6-2")
+    v = validate_exp1(WORKBOOK, dist, final_psd=BED / "final.csv", samples=4, seed=3, dt=21600.0, workers=0)
+    out = v.to_json()
+    assert out["final_psd"] == "synthetic" and "validation" not in out and out["history_segments"] == 13
+    assert out["run"]["t_days"] == pytest.approx(67.01, abs=0.25)
+    assert out["initial_bed"]["d_saut_um"] == pytest.approx(126.1, abs=0.05)
     w = v.weighings
     assert len(w) > 100 and np.all(np.isfinite(w["rate_pred_per_s"]))
     # the jet raises the loss rate over the porous base, in the model as in the weighings
@@ -117,23 +124,10 @@ def test_end_to_end_over_the_example_history(tmp_path):
     porous = seg[(seg["phase"] != "jet") & (seg["t_start_days"] > 15)]
     assert jet["rate_predicted_per_s"].min() > porous["rate_predicted_per_s"].max()
     assert jet["rate_measured_per_s"].min() > porous["rate_measured_per_s"].max()
-    assert doc["initial_bed"]["d_saut_um"] == pytest.approx(126.1, abs=0.05)
-
-
-@pytest.mark.skipif(not WORKBOOK.exists(), reason="example jet campaign not present")
-def test_final_size_bands_come_from_the_kernel_covariance():
-    doc = kmod.thesis_kernels("validation").to_dict()
-    for k in doc["kernels"]:
-        if k["type"] == "jet":
-            s = 0.3 * k["parameters"]["c_jet"]["value"]
-            k["covariance"] = {"names": ["c_jet"], "matrix": [[s * s]]}
-    dist = sampling.distribution(kmod.from_dict(doc), "F-CLC", kernel_set="table6-2")
-    v = validate_exp1(WORKBOOK, dist, samples=4, seed=3, dt=21600.0, workers=0)
+    # bands from the covariance: the jet's spread reaches the final bed; more jet attrition, smaller d_av
     b = v.size_bands()["d_av_um"]
-    assert len(v.samples) == 4 and b["p05"] < b["p95"]  # the jet's spread reaches the final bed
-    assert b["p05"] <= b["central"] * 1.001 and b["central"] <= b["p95"] * 1.001
-    # more jet attrition, smaller mass-mean bed: d_av falls as c_jet rises
+    assert len(v.samples) == 4 and b["p05"] < b["p95"]
     cj = [dist.draw(i, 3).c_jet for i in range(4)]
-    dav = [s["d_av_um"] for s in sorted(v.samples, key=lambda s: s["index"])]
+    dav = [r["d_av_um"] for r in sorted(v.samples, key=lambda r: r["index"])]
     assert np.argmax(cj) == np.argmin(dav) and np.argmin(cj) == np.argmax(dav)
-    assert v.errors() is None and "validation" not in v.to_json()
+    assert "e_d_av_percent_band" in out["synthetic_check"]

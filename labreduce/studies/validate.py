@@ -17,6 +17,7 @@ of the pipeline, never a validation: every output, figure and report says so.
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -269,8 +270,12 @@ class ValidationStudy:
                  write_csv(out / "validation_loss_rate.csv", self.weighings),
                  write_csv(out / "validation_segments.csv", self.segment_table()),
                  write_csv(out / "validation_psd.csv", pd.DataFrame(psd)),
-                 save_figure(fig, out / "validation.png"), save_figure(fig, out / "validation_psd.png")]
+                 save_figure(fig, out / "validation.png")]
         plt.close(fig)
+        tmp = out / "validation_psd.png.tmp"  # the same figure under the former name, copied rather than redrawn
+        shutil.copyfile(paths[-1], tmp)
+        tmp.replace(out / "validation_psd.png")
+        paths.append(out / "validation_psd.png")
         return paths
 
 
