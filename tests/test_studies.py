@@ -184,6 +184,7 @@ def test_cli_predict_without_covariance_runs_fixed_and_says_so(tmp_path, capsys)
     assert "jet" in cap.err and "no covariance" in cap.err
     b = doc["bands"]["mass_lost_kg"]
     assert b["p05"] == b["p95"] and doc["succeeded"] == 2
+    assert [r["sample"] for r in doc["records"]] == [0, 1] and doc["records"][0]["mass_lost_kg"] == b["median"]
     assert (tmp_path / "out" / "prediction_bands.png").is_file()
     assert (tmp_path / "out" / "prediction.json").is_file()
 

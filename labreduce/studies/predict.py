@@ -132,7 +132,9 @@ class PredictionResult:
                 "failed": self.failures, "retried": self.retried, "numerics": self.numerics,
                 "kernels": self.kernels, "percentiles": list(PERCENTILES), "bands": self.bands(),
                 "makeup_times_days": self.makeup_time_bands(),
-                "bed_q3": self.q3_band().to_dict(orient="list"), "engine": self.engine,
+                "bed_q3": self.q3_band().to_dict(orient="list"),
+                "records": [{"sample": r["index"], **{k: r[k] for k in SCALARS}, "makeup_days": r["makeup_days"]}
+                            for r in self.records], "engine": self.engine,
                 "flags": [f.to_dict() for f in self.flags]}
 
     def report(self) -> str:
