@@ -279,9 +279,14 @@ def _add_template(sub, registered) -> None:
         tp.set_defaults(func=cmd_template, kind=k.name)
 
 
+# modules of labreduce.cli that are not command groups: this one, and those another group's module loads itself
+# (``studies`` adds predict/sweep/validate to ``pbm``); importing them for every command would load the PBM
+SUBCOMMAND_MODULES = ("main", "studies")
+
+
 def command_modules() -> list[str]:
     """The names of the other command modules of :mod:`labreduce.cli` (found without importing them)."""
-    return sorted(m.name for m in pkgutil.iter_modules(cli_pkg.__path__) if m.name not in ("main",))
+    return sorted(m.name for m in pkgutil.iter_modules(cli_pkg.__path__) if m.name not in SUBCOMMAND_MODULES)
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
