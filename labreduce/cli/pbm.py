@@ -18,7 +18,8 @@ from labreduce.kinds.jet.validation import history_material, validate
 from labreduce.pbm import cases
 from labreduce.pbm.grid import choose_grid
 from labreduce.pbm.kernels import from_kernel_set, thesis_kernels
-from labreduce.pbm.model import build, run
+from labreduce.pbm import numerics
+from labreduce.pbm.model import build, run, run_with_error_estimate
 
 
 def _kernels(args, material: str | None = None):
@@ -58,8 +59,13 @@ def _config(args):
         raise CommandError("give exactly one of --case NAME or --config FILE.toml")
     if args.case:
         raw = pbm.get_case(args.case)
-        return pbm.parse(raw)
-    return pbm.load_config(args.config)
+        cfg = pbm.parse(raw)
+    else:
+        cfg = pbm.load_config(args.config)
+    if getattr(args, "initial_psd", None):  # an explicit option: the file is read wherever it is
+        cfg.initial_psd.update(kind="file", path=str(args.initial_psd))
+        cfg.explicit_paths = tuple(cfg.explicit_paths) + ("initial_psd.path",)
+    return cfg
 
 
 def cmd_run(args) -> int:
@@ -71,42 +77,42 @@ def cmd_run(args) -> int:
 
 
 DEFAULT_ACCURACY = 0.005  # the work-precision choice (issue 8): fastest setting within 0.5 % on every metric
+NUMERICS_KEYS = ("n_classes", "dt_s", "scheme", "edges_um", "grid", "numerics")
 
 
-def _numerics_from_accuracy(args, cfg) -> None:
-    """Fill --classes, --dt and --scheme from the requested accuracy (work-precision table, labreduce.pbm.grid).
-
-    Used with ``--accuracy TOL``, and by default for flowsheet files that set none of the numerics; the named
-    cases keep the thesis numerics of Table 6-4 unless ``--accuracy`` is given. Values given explicitly win.
-    """
-    acc = args.accuracy
+def _numerics(args, cfg) -> None:
+    """Choose the numerics: ``--numerics``, else ``--accuracy TOL`` (the work-precision table), else the
+    converged preset for named cases and for flowsheet files that set none of the numerics (a file's own
+    ``simulation.numerics``, class count, Δt or scheme is kept). --classes, --dt and --scheme override."""
     sim_raw = (cfg.raw or {}).get("simulation", {}) if isinstance(cfg.raw, dict) else {}
     explicit = any(v is not None for v in (args.classes, args.dt, args.scheme))
-    if acc is None and args.config and not explicit and not any(
-            k in sim_raw for k in ("n_classes", "dt_s", "scheme", "edges_um")):
-        acc = DEFAULT_ACCURACY
-    if acc is None:
+    preset = args.numerics
+    if preset is None and args.accuracy is None:
+        if args.case or not any(k in sim_raw for k in NUMERICS_KEYS):
+            preset = "converged" if not explicit else "thesis"
+    numerics.apply(cfg, preset)
+    if args.accuracy is None:
         return
-    n, dt, scheme = choose_grid(acc, metrics="all")
+    n, dt, scheme = choose_grid(args.accuracy, metrics="all")
     if args.scheme is None or args.scheme == scheme:
         args.dt = dt if args.dt is None else args.dt
     args.scheme = args.scheme or scheme
     args.classes = n if args.classes is None else args.classes
-    cfg.simulation["numerics_from"] = f"accuracy {100 * acc:g} % (work-precision table)"
+    cfg.simulation["grid"] = "uniform"
+    cfg.simulation["numerics_from"] = f"accuracy {100 * args.accuracy:g} % (work-precision table)"
 
 
 def _run(args, cfg) -> int:
-    _numerics_from_accuracy(args, cfg)
+    _numerics(args, cfg)
     if args.classes is not None:
         if args.classes < 2:
             raise InputError("need at least 2 classes", field="simulation.n_classes", got=args.classes)
         cfg.simulation["edges_um"] = None
     k, ks, src = _kernels(args, material=cfg.material.get("name"))
     model = build(cfg, k, n_classes=args.classes, kernel_source=src)
-    if args.strict and ks is not None:
-        # check before running: the schedule's pre-processing at the initial state
-        segs = [model.segment_setup(s, model.d32_of(model.x0), cfg.initial_psd["mass_kg"]) for s in cfg.schedule]
-        _check_validity(ks, segs, True, cfg)
+    # the operating conditions against the kernels' validity ranges, at the initial state (flagged, --strict: 3)
+    segs = [model.segment_setup(s, model.d32_of(model.x0), cfg.initial_psd["mass_kg"]) for s in cfg.schedule]
+    pre = _check_validity(ks, segs, False, cfg)
     psd_days = None
     if args.psd_days:
         try:
@@ -114,8 +120,9 @@ def _run(args, cfg) -> int:
         except ValueError:
             raise InputError("--psd-days expects comma-separated days", field="simulation.psd_times_days",
                              got=args.psd_days) from None
-    res = run(model, scheme=args.scheme, dt=args.dt, t_days=args.days, progress=progress, psd_times_days=psd_days)
-    msgs = _check_validity(ks, res.segments, False, cfg)
+    kw = dict(scheme=args.scheme, dt=args.dt, t_days=args.days, progress=progress, psd_times_days=psd_days)
+    res = run(model, **kw) if args.no_error_estimate else run_with_error_estimate(model, **kw)
+    msgs = pre + _check_validity(ks, res.segments, False, cfg)
     for m in dict.fromkeys(msgs):
         res.flags.append(Flag("kernel_validity", "kernels", m, "warning"))
     if args.out:
@@ -124,7 +131,13 @@ def _run(args, cfg) -> int:
         for f in res.flags:
             print(f"labreduce: warning: [{f.kind}] {f.where}: {f.message}", file=sys.stderr)
     emit(args, res.to_json(), res.report())
+    if args.strict and any(f.kind in STRICT_FLAGS for f in res.flags):
+        return 3
     return 0
+
+
+#: flags that make ``pbm run --strict`` exit 3: a method used outside its validity or accuracy
+STRICT_FLAGS = ("kernel_validity", "discretisation_error", "subcycles_capped")
 
 
 def cmd_validate(args) -> int:
@@ -165,7 +178,8 @@ def register(sub) -> None:
     r = ps.add_parser("run", help="run a named case or a TOML flowsheet",
                       description="Run a named case (labreduce pbm cases) or a TOML flowsheet. Exit 2 for a bad "
                                   "configuration (the field is named), a time step above dt_max with the thesis "
-                                  "scheme, or kernels outside their validity with --strict.")
+                                  "scheme or a broken mass balance (the unit and step are named); exit 3 with "
+                                  "--strict for kernels outside their validity or too few classes.")
     r.add_argument("--case", metavar="NAME", help="fb-1..fb-10, cfb-1..cfb-12, validation")
     r.add_argument("--config", metavar="FILE.toml", help="a flowsheet file")
     r.add_argument("--kernels", metavar="FILE", help="kernel file (labreduce kernels export) instead of the thesis set")
@@ -173,17 +187,27 @@ def register(sub) -> None:
     r.add_argument("--dt", type=float, metavar="S", help="time step [s]")
     r.add_argument("--days", type=float, metavar="D", help="simulated time [days] (default: the case's)")
     r.add_argument("--classes", type=int, metavar="N", help="number of equal size classes on [0, d_max]")
+    r.add_argument("--numerics", choices=numerics.PRESETS,
+                   help="converged (default for named cases and for files that set no numerics: geometric grid, "
+                        "fast scheme, within 0.5 %% of a converged reference) or thesis (the configuration's own; "
+                        "for the cases Table 6-4's 490 equal classes, explicit Euler, the case's dt)")
     r.add_argument("--accuracy", type=float, metavar="TOL",
-                   help="choose scheme, dt and classes as the cheapest setting within this relative error of bed "
-                        "d32, d43, mass lost and make-up times (work-precision table; e.g. 0.005 = 0.5 %%; the "
-                        f"default for flowsheet files that set no numerics is {DEFAULT_ACCURACY:g})")
+                   help="choose scheme, dt and classes on the uniform grid as the cheapest setting within this "
+                        "relative error of bed d32, d43, mass lost and make-up times (work-precision table; e.g. "
+                        "0.005 = 0.5 %%)")
+    r.add_argument("--no-error-estimate", action="store_true",
+                   help="skip the companion run on half the classes that estimates the discretisation error")
+    r.add_argument("--initial-psd", metavar="FILE",
+                   help="initial bed PSD file (CSV size_um,volume_percent), read wherever it is; a path inside a "
+                        "flowsheet file must lie in the file's folder")
     r.add_argument("--psd-days", metavar="D1,D2", help="also save the bed PSD at these times [days]")
     r.add_argument("--out", metavar="DIR", help="write time_series.csv, bed_psd.csv, summary.json and figures")
     r.add_argument("--no-figures", action="store_true", help="with --out: skip the PNG figures")
     r.add_argument("--report", action="store_true", help="with --out: also write pbm_report.pdf")
     r.add_argument("--json", action="store_true", help="print the JSON summary")
-    r.add_argument("--strict", action="store_true", help="operating conditions outside the kernels' validity "
-                                                         "ranges are errors (exit 2)")
+    r.add_argument("--strict", action="store_true", help="exit 3 when the run is flagged: operating conditions "
+                                                         "outside the kernels' validity ranges, an estimated "
+                                                         "discretisation error above 0.5 %%, capped sub-cycles")
     r.set_defaults(func=cmd_run)
     v = ps.add_parser("validate", help="predicted against measured final bed PSD (Eq 6-77, max |dQ3|)",
                       description="Run the FB model over a jet campaign's history from the measured initial bed "

@@ -41,15 +41,38 @@ CYCLONE_DEFAULTS = {"name": "cyclone", "a_in": 0.02, "b_in": 0.01, "d_cyc": 0.04
 RECYCLE_DEFAULTS = {"name": "recycle", "h_rec": 0.826, "from": None}
 SIM_DEFAULTS = {"scheme": "thesis", "dt_s": 0.5, "t_days": 10.0, "save_dt_s": 40.0, "n_classes": 490,
                 "d_max_um": 735.0, "edges_um": None, "psd_times_days": None, "subtract_intercepts": False,
-                "hydrodynamics": "step", "u_mf_m_s": None, "substep_limit": 0.1}
+                "hydrodynamics": "step", "u_mf_m_s": None, "substep_limit": 0.1, "grid": "uniform",
+                "d_min_um": 0.2, "numerics": None}
 MATERIAL_DEFAULTS = {"name": "F-CLC", "rho_p": 3300.0, "breakability": 1.0}
 GAS_DEFAULTS = {"name": "air", "T_K": 298.15, "P_Pa": 101325.0, "rho": None, "mu": None}
 PSD_DEFAULTS = {"mass_kg": 3.2, "kind": "gaussian", "mean_um": 338.8, "d32_um": 294.7, "sigma_um": None,
                 "edges_um": None, "fractions": None, "path": None}
 MAKEUP_DEFAULTS = {"tolerance": 0.005}
+MODEL_DEFAULTS = {"debris_beta_norm": "gamma", "u_mf": "recomputed", "u_sup": "flow", "cyclone_friction": "constant",
+                  "vortex_finder_stream": False}
 UNIT_TYPES = {"bed": BED_DEFAULTS, "cyclone": CYCLONE_DEFAULTS, "recycle": RECYCLE_DEFAULTS}
 TOP_KEYS = {"name", "description", "kernel_set", "simulation", "material", "gas", "kernels", "initial_psd",
-            "makeup", "units", "schedule"}
+            "makeup", "units", "schedule", "model"}
+
+#: physical bounds of the numbers a flowsheet gives (SI); outside them a value is refused naming the field
+BOUNDS = {"material.rho_p": (100.0, 25000.0), "material.breakability": (1e-6, 1e6), "gas.T_K": (50.0, 3000.0),
+          "gas.P_Pa": (1e3, 1e8), "gas.rho": (1e-3, 1e3), "gas.mu": (1e-7, 1e-2), "initial_psd.mass_kg": (0.0, 1e6),
+          "simulation.dt_s": (1e-3, 86400.0), "simulation.t_days": (0.0, 1e4), "simulation.n_classes": (2, 100000),
+          "simulation.d_max_um": (1.0, 1e5), "simulation.save_dt_s": (1e-3, 1e8), "simulation.d_min_um": (1e-3, 1e4),
+          "u_jet": (0.0, 2000.0), "length": (0.0, 1e3), "q_pb": (0.0, 1e3), "n_or": (0, 100000)}
+#: the [model] table: open modelling choices, each with its allowed values (first = default) and source
+MODEL_CHOICES = {
+    "debris_beta_norm": (("gamma", "factorial"), "choice: Γ-normalised Beta(e_a+1, e_b+1) (unit area) against "
+                         "Eq 6-60's integer-part factorials as printed"),
+    "u_mf": (("recomputed", "fixed"), "thesis §6.2.5 (u_mf of the current bed d32 every step) against u_mf fixed at "
+             "each segment's start"),
+    "u_sup": (("flow", "printed"), "Eq 6-33 u_sup = Q/A (0.1375 m/s at 55 m/s) against the printed 0.139 m/s of "
+              "Table 6-4 (scaled by Q)"),
+    "cyclone_friction": (("constant", "loading"), "VDI L3.4: pure-gas wall friction lambda_0 (thesis) against "
+                         "the loading-dependent lambda(mu) = lambda_0 (1 + 2 sqrt(mu))"),
+    "vortex_finder_stream": ((False, True), "choice: the vortex-finder short-circuit stream omitted (thesis "
+                             "Eqs 6-72..6-76 reduced) against included (VDI L3.4)"),
+}
 
 
 @dataclass
@@ -81,6 +104,8 @@ class FlowsheetConfig:
     recycles: list = field(default_factory=list)
     schedule: list = field(default_factory=list)
     source: str | None = None
+    model: dict = field(default_factory=lambda: dict(MODEL_DEFAULTS))
+    explicit_paths: tuple = ()  # fields whose file the user named by an explicit option (not confined)
 
     @property
     def configuration(self) -> str:
@@ -106,6 +131,41 @@ def _num(v, fld, *, positive=False, nonneg=False, integer=False, allow_none=Fals
     return v
 
 
+def _bounded(v, fld, bounds_key=None, **kw):
+    """A number (``_num``) inside its physical bounds (``BOUNDS``; the lower bound is exclusive when 0)."""
+    v = _num(v, fld, **kw)
+    if v is None:
+        return v
+    lo, hi = BOUNDS[bounds_key or fld]
+    if not (lo <= v <= hi) or (lo == 0.0 and kw.get("positive") and v <= 0):
+        raise InputError("outside the physical range", field=fld, got=v, expected=f"{lo:g} to {hi:g}")
+    return v
+
+
+def _typed(v, default, fld):
+    """Check a value against the type of its default (numbers, text, true/false); None defaults are checked by
+    the section's own validator."""
+    if default is None:
+        return
+    if isinstance(default, bool):
+        if not isinstance(v, bool):
+            raise InputError("expected true or false", field=fld, got=v)
+    elif isinstance(default, (int, float)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError("expected a number", field=fld, got=v)
+    elif isinstance(default, str) and not isinstance(v, str):
+        raise InputError("expected text", field=fld, got=v)
+
+
+def _number_list(v, fld, *, min_len=1) -> np.ndarray:
+    """A list of finite numbers (TOML array) as a float array."""
+    if not isinstance(v, (list, tuple)) or len(v) < min_len:
+        raise InputError(f"expected a list of at least {min_len} numbers", field=fld, got=v)
+    for i, x in enumerate(v):
+        _num(x, f"{fld}[{i}]")
+    return np.asarray(v, float)
+
+
 def _section(raw: dict, key: str, defaults: dict, where: str) -> dict:
     sec = raw.get(key, {}) or {}
     if not isinstance(sec, dict):
@@ -114,6 +174,7 @@ def _section(raw: dict, key: str, defaults: dict, where: str) -> dict:
         if k not in defaults:
             raise InputError(f"unknown key '{k}'", field=f"{where}.{k}",
                              expected="one of " + ", ".join(sorted(defaults)))
+        _typed(sec[k], defaults[k], f"{where}.{k}")
     out = copy.deepcopy(defaults)
     out.update(sec)
     return out
@@ -147,12 +208,16 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     for k in raw:
         if k not in TOP_KEYS:
             raise InputError(f"unknown top-level key '{k}'", field=k, expected="one of " + ", ".join(sorted(TOP_KEYS)))
+    for k in ("name", "description", "kernel_set"):
+        if k in raw and not isinstance(raw[k], str):
+            raise InputError("expected text", field=k, got=raw[k])
     name = str(raw.get("name", "custom"))
     sim = _simulation(raw)
     mat = _section(raw, "material", MATERIAL_DEFAULTS, "material")
-    mat["rho_p"] = _num(mat["rho_p"], "material.rho_p", positive=True)
-    mat["breakability"] = _num(mat["breakability"], "material.breakability", positive=True)
+    mat["rho_p"] = _bounded(mat["rho_p"], "material.rho_p", positive=True)
+    mat["breakability"] = _bounded(mat["breakability"], "material.breakability", positive=True)
     gas = _gas(raw)
+    model = _model(raw)
     kernel_set = raw.get("kernel_set", "table6-4")
     if kernel_set not in ("table6-4", "table6-2"):
         raise InputError("unknown kernel set", field="kernel_set", got=kernel_set, expected="table6-4 or table6-2")
@@ -163,23 +228,45 @@ def _parse(raw: dict, source) -> FlowsheetConfig:
     psd = _initial_psd(raw)
     mk = _section(raw, "makeup", MAKEUP_DEFAULTS, "makeup")
     mk["tolerance"] = _num(mk["tolerance"], "makeup.tolerance", positive=True)
+    if mk["tolerance"] > 1.0:
+        raise InputError("make-up tolerance is a fraction of the inventory", field="makeup.tolerance",
+                         got=mk["tolerance"], expected="a value in (0, 1] (1 = never)")
     bed, cyclones, recycles = _units(raw.get("units"))
     schedule = _schedule(raw.get("schedule"), bed, sim)
     return FlowsheetConfig(name=name, raw=raw, simulation=sim, material=mat, gas=gas, kernel_set=kernel_set,
                            kernel_overrides=kov, initial_psd=psd, makeup=mk, bed=bed, cyclones=cyclones,
-                           recycles=recycles, schedule=schedule, source=source)
+                           recycles=recycles, schedule=schedule, source=source, model=model)
+
+
+def _model(raw: dict) -> dict:
+    """The ``[model]`` table: each open modelling choice one of its documented alternatives."""
+    m = _section(raw, "model", MODEL_DEFAULTS, "model")
+    for k, (allowed, _source) in MODEL_CHOICES.items():
+        if m[k] not in allowed:
+            raise InputError("unknown modelling choice", field=f"model.{k}", got=m[k],
+                             expected=" or ".join(str(a).lower() for a in allowed))
+    return m
 
 
 def _simulation(raw: dict) -> dict:
     sim = _section(raw, "simulation", SIM_DEFAULTS, "simulation")
     if sim["scheme"] not in ("thesis", "fast"):
         raise InputError("unknown scheme", field="simulation.scheme", got=sim["scheme"], expected="thesis or fast")
-    sim["dt_s"] = _num(sim["dt_s"], "simulation.dt_s", positive=True)
-    sim["t_days"] = _num(sim["t_days"], "simulation.t_days", positive=True)
-    sim["save_dt_s"] = _num(sim["save_dt_s"], "simulation.save_dt_s", positive=True)
-    sim["n_classes"] = _num(sim["n_classes"], "simulation.n_classes", positive=True, integer=True)
-    sim["d_max_um"] = _num(sim["d_max_um"], "simulation.d_max_um", positive=True)
+    if sim["grid"] not in ("uniform", "geometric"):
+        raise InputError("unknown size grid", field="simulation.grid", got=sim["grid"], expected="uniform or geometric")
+    if sim["numerics"] not in (None, "thesis", "converged"):
+        raise InputError("unknown numerics", field="simulation.numerics", got=sim["numerics"],
+                         expected="thesis or converged")
+    for k in ("dt_s", "t_days", "save_dt_s", "d_max_um", "d_min_um"):
+        sim[k] = _bounded(sim[k], f"simulation.{k}", positive=True)
+    sim["n_classes"] = _bounded(sim["n_classes"], "simulation.n_classes", positive=True, integer=True)
+    if sim["d_min_um"] >= sim["d_max_um"]:
+        raise InputError("the geometric grid's first edge must be below d_max", field="simulation.d_min_um",
+                         got=sim["d_min_um"], expected=f"< {sim['d_max_um']:g}")
     sim["u_mf_m_s"] = _num(sim["u_mf_m_s"], "simulation.u_mf_m_s", positive=True, allow_none=True)
+    if not isinstance(sim["subtract_intercepts"], bool):
+        raise InputError("expected true or false", field="simulation.subtract_intercepts",
+                         got=sim["subtract_intercepts"])
     sim["substep_limit"] = _num(sim["substep_limit"], "simulation.substep_limit", positive=True)
     if sim["substep_limit"] >= 1:
         raise InputError("sub-step limit must be below 1", field="simulation.substep_limit", got=sim["substep_limit"])
@@ -187,11 +274,12 @@ def _simulation(raw: dict) -> dict:
         raise InputError("unknown hydrodynamics update", field="simulation.hydrodynamics",
                          got=sim["hydrodynamics"], expected="step or segment")
     if sim["edges_um"] is not None:
-        e = np.asarray(sim["edges_um"], float)
-        if e.ndim != 1 or e.size < 3 or np.any(~np.isfinite(e)) or e[0] < 0 or np.any(np.diff(e) <= 0):
-            raise InputError("class edges must be >= 0 and strictly increasing (at least 2 classes)",
+        e = _number_list(sim["edges_um"], "simulation.edges_um", min_len=3)
+        if e[0] < 0 or np.any(np.diff(e) <= 0) or e.size > BOUNDS["simulation.n_classes"][1] + 1:
+            raise InputError("class edges must be >= 0 and strictly increasing (2 to 100000 classes)",
                              field="simulation.edges_um")
     if sim["psd_times_days"] is not None:
+        _number_list(sim["psd_times_days"], "simulation.psd_times_days", min_len=0)
         for i, t in enumerate(sim["psd_times_days"]):
             _num(t, f"simulation.psd_times_days[{i}]", nonneg=True)
     return sim
@@ -199,10 +287,8 @@ def _simulation(raw: dict) -> dict:
 
 def _gas(raw: dict) -> dict:
     gas = _section(raw, "gas", GAS_DEFAULTS, "gas")
-    gas["T_K"] = _num(gas["T_K"], "gas.T_K", positive=True)
-    gas["P_Pa"] = _num(gas["P_Pa"], "gas.P_Pa", positive=True)
-    gas["rho"] = _num(gas["rho"], "gas.rho", positive=True, allow_none=True)
-    gas["mu"] = _num(gas["mu"], "gas.mu", positive=True, allow_none=True)
+    for k in ("T_K", "P_Pa", "rho", "mu"):
+        gas[k] = _bounded(gas[k], f"gas.{k}", positive=True, allow_none=k in ("rho", "mu"))
     if str(gas["name"]).lower() not in ("air", "n2", "nitrogen") and (gas["rho"] is None or gas["mu"] is None):
         raise InputError("unknown gas; give rho and mu", field="gas.name", got=gas["name"])
     return gas
@@ -210,7 +296,7 @@ def _gas(raw: dict) -> dict:
 
 def _initial_psd(raw: dict) -> dict:
     psd = _section(raw, "initial_psd", PSD_DEFAULTS, "initial_psd")
-    psd["mass_kg"] = _num(psd["mass_kg"], "initial_psd.mass_kg", positive=True)
+    psd["mass_kg"] = _bounded(psd["mass_kg"], "initial_psd.mass_kg", positive=True)
     if psd["kind"] not in ("gaussian", "table", "file"):
         raise InputError("unknown initial PSD kind", field="initial_psd.kind", got=psd["kind"],
                          expected="gaussian, table or file")
@@ -225,12 +311,15 @@ def _initial_psd(raw: dict) -> dict:
     elif psd["kind"] == "table":
         if psd["edges_um"] is None or psd["fractions"] is None:
             raise InputError("a table PSD needs edges_um and fractions", field="initial_psd.fractions")
-        f = np.asarray(psd["fractions"], float)
+        e = _number_list(psd["edges_um"], "initial_psd.edges_um", min_len=2)
+        if e[0] < 0 or np.any(np.diff(e) <= 0):
+            raise InputError("size edges must be >= 0 and strictly increasing", field="initial_psd.edges_um")
+        f = _number_list(psd["fractions"], "initial_psd.fractions")
         if np.any(f < 0) or f.sum() <= 0 or len(f) != len(psd["edges_um"]) - 1:
             raise InputError("fractions must be >= 0, not all zero, one per class", field="initial_psd.fractions")
     else:
-        if not psd["path"]:
-            raise InputError("a file PSD needs a path", field="initial_psd.path")
+        if not psd["path"] or not isinstance(psd["path"], str):
+            raise InputError("a file PSD needs a path", field="initial_psd.path", got=psd["path"])
     return psd
 
 
@@ -241,11 +330,13 @@ def _bed(d: dict, i: int, where: str, bed) -> dict:
     if i != 0:
         raise InputError("the bed must be the first unit (flow order)", field=f"{where}.type")
     for k in ("d_bed", "h_tot", "d_or"):
-        d[k] = _num(d[k], f"{where}.{k}", positive=True)
-    d["n_or"] = _num(d["n_or"], f"{where}.n_or", nonneg=True, integer=True)
-    d["u_jet"] = _num(d["u_jet"], f"{where}.u_jet", nonneg=True)
-    d["q_pb"] = _num(d["q_pb"], f"{where}.q_pb", nonneg=True)
+        d[k] = _bounded(d[k], f"{where}.{k}", "length", positive=True)
+    d["n_or"] = _bounded(d["n_or"], f"{where}.n_or", "n_or", nonneg=True, integer=True)
+    d["u_jet"] = _bounded(d["u_jet"], f"{where}.u_jet", "u_jet", nonneg=True)
+    d["q_pb"] = _bounded(d["q_pb"], f"{where}.q_pb", "q_pb", nonneg=True)
     d["choi_a"] = _num(d["choi_a"], f"{where}.choi_a", nonneg=True)
+    if d["choi_a"] > 1e3:
+        raise InputError("outside the physical range", field=f"{where}.choi_a", got=d["choi_a"], expected="0 to 1000")
     if d["eps_mf"] is not None:
         d["eps_mf"] = _num(d["eps_mf"], f"{where}.eps_mf", positive=True)
         if d["eps_mf"] >= 1:
@@ -261,11 +352,15 @@ def _cyclone(d: dict, where: str, bed) -> dict:
     """Validate a ``type = "cyclone"`` unit table (already merged with CYCLONE_DEFAULTS)."""
     if bed is None:
         raise InputError("a cyclone must come after the bed", field=f"{where}.type")
-    for k in ("a_in", "b_in", "d_cyc", "d_exit", "d_vf", "h_body", "h_vf", "h_tot", "lambda_0", "K_main"):
+    for k in ("a_in", "b_in", "d_cyc", "d_exit", "d_vf", "h_body", "h_vf", "h_tot"):
+        d[k] = _bounded(d[k], f"{where}.{k}", "length", positive=True)
+    for k in ("lambda_0", "K_main"):
         d[k] = _num(d[k], f"{where}.{k}", positive=True)
-    d["L_inlet"] = _num(d["L_inlet"], f"{where}.L_inlet", nonneg=True)
+        if d[k] >= 1:
+            raise InputError("friction and limit-loading constants are below 1", field=f"{where}.{k}", got=d[k])
+    d["L_inlet"] = _bounded(d["L_inlet"], f"{where}.L_inlet", "length", nonneg=True)
     d["D_grade"] = _num(d["D_grade"], f"{where}.D_grade", positive=True)
-    if d["D_grade"] <= 1:
+    if d["D_grade"] <= 1 or d["D_grade"] > 100:
         raise InputError("grade-efficiency width D must exceed 1", field=f"{where}.D_grade")
     if d["h_cyc_tau"] not in ("total", "body"):
         raise InputError("h_cyc_tau must be total or body", field=f"{where}.h_cyc_tau")
@@ -291,8 +386,13 @@ def _unit_table(u, i: int, names: set) -> dict:
         if k != "type" and k not in d:
             raise InputError(f"unknown key '{k}' for a {t}", field=f"{where}.{k}",
                              expected="one of " + ", ".join(sorted(d)))
+    for k, v in u.items():
+        if k != "type":
+            _typed(v, UNIT_TYPES[t][k], f"{where}.{k}")
     d.update({k: v for k, v in u.items() if k != "type"})
     d["type"] = t
+    if t == "recycle" and d["from"] is not None and not isinstance(d["from"], str):
+        raise InputError("expected the name of a cyclone", field=f"{where}.from", got=d["from"])
     if d["name"] in names:
         raise InputError("duplicate unit name", field=f"{where}.name", got=d["name"])
     names.add(d["name"])
@@ -314,7 +414,7 @@ def _units(units) -> tuple[dict, list, list]:
         elif d["type"] == "cyclone":
             cyclones.append(_cyclone(d, where, bed))
         else:
-            d["h_rec"] = _num(d["h_rec"], f"{where}.h_rec", positive=True)
+            d["h_rec"] = _bounded(d["h_rec"], f"{where}.h_rec", "length", positive=True)
             recycles.append(d)
         d["index"] = i
     if bed is None:
@@ -365,9 +465,9 @@ def _schedule(sched, bed, sim) -> list[Segment]:
                              field=f"{where}.t_start_days", got=t0, expected=f"{prev / 86400.0:g}")
         if t1 <= t0:
             raise InputError("segment must end after it starts", field=f"{where}.t_end_days", got=t1)
-        u = _num(s.get("u_jet", bed["u_jet"]), f"{where}.u_jet", nonneg=True)
-        d = _num(s.get("d_or", bed["d_or"]), f"{where}.d_or", positive=True)
-        q = _num(s.get("q_pb", bed["q_pb"]), f"{where}.q_pb", nonneg=True)
+        u = _bounded(s.get("u_jet", bed["u_jet"]), f"{where}.u_jet", "u_jet", nonneg=True)
+        d = _bounded(s.get("d_or", bed["d_or"]), f"{where}.d_or", "length", positive=True)
+        q = _bounded(s.get("q_pb", bed["q_pb"]), f"{where}.q_pb", "q_pb", nonneg=True)
         segs.append(Segment(t0 * 86400.0, t1 * 86400.0, u, d, q))
         prev = t1 * 86400.0
     if abs(prev - t_end) > 1e-6:

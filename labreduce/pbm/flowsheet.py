@@ -206,20 +206,47 @@ def circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs
 def transport(units, bed_m, bed_n, rfrac, lines, st, dsz, ncyc, ne, grid, dt, acc, flags):
     """Bed and circulation loop for one step Δt [s] (the loop sub-cycled when quasi-steady in the fast scheme)."""
     loop_qs = loop_quasi_steady(units.freeboard.exponential, ncyc, lines)
+    m_before = _total(bed_m)
     Mb = step_bed(units.bed, bed_m, bed_n, dsz, grid, dt, acc, flags)  # attrition moves mass between classes only
+    tol = L.MB_TOL * units.makeup.m_ref
+    m_after = _total(bed_m)
+    if flags[L.FL_MB_UNIT] == 0 and not abs(m_after - m_before) <= tol:
+        flags[L.FL_MB_UNIT] = 1
+        flags[L.FL_MB_STEP] = int(acc[L.AC_STEP]) + 1
+    before = m_after + _total(lines.hold) + acc[L.AC_LOST]
     ncyc_sub = 1
     if loop_qs and Mb > 0.0:
-        ncyc_sub = max(1, int(math.ceil(freeboard.max_rate(units.freeboard, ne) * dt / Mb)))
+        nsub = math.ceil(freeboard.max_rate(units.freeboard, ne) * dt / Mb)
+        if nsub > L.MAX_SUBCYCLES:  # work bound (a tiny inventory): capped, the entrained fraction is clipped
+            nsub = L.MAX_SUBCYCLES
+            flags[L.FL_SUBCYCLE_CAP] += 1
+        ncyc_sub = max(1, int(nsub))
     dts = dt / ncyc_sub
     dsc = float(ncyc_sub)
     for sub in range(ncyc_sub):
         circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs, ne, grid, acc, flags)
+    after = _total(bed_m) + _total(lines.hold) + acc[L.AC_LOST]
+    if flags[L.FL_MB_UNIT] == 0 and not abs(after - before) <= tol:
+        flags[L.FL_MB_UNIT] = 2
+        flags[L.FL_MB_STEP] = int(acc[L.AC_STEP]) + 1
 
 
 @njit(cache=True)
-def make_up(units, bed_m, bed_n, mid, acc, makeup_t, makeup_m):
+def _total(a):
+    """Σ a (a plain loop: the per-step mass-balance check)."""
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i]
+    return s
+
+
+@njit(cache=True)
+def make_up(units, bed_m, bed_n, mid, acc, flags, makeup_t, makeup_m):
     """Make-up unit after the step (logs time [s] and mass [kg] of each make-up)."""
     added = makeup.step(units.makeup, bed_m, bed_n, mid, acc[L.AC_MAKEUP], acc[L.AC_LOST])
+    if added > 0.0 and not (added <= units.makeup.m_ref):  # a deficit above the reference: the ledger broke
+        flags[L.FL_MB_UNIT] = 3
+        flags[L.FL_MB_STEP] = int(acc[L.AC_STEP])
     if added > 0.0:
         acc[L.AC_MAKEUP] += added
         acc[L.AI_MAKEUP] += added

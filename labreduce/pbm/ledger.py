@@ -12,8 +12,15 @@ from __future__ import annotations
  AI_ELUT_S, AI_LOSS_S, AC_UMF, AC_XJET, AC_NSAVE, AC_NMAKEUP, AC_HJET, AC_HBED, AI_ELUT_D, AI_LOSS_D) = range(26)
 N_AC = 26
 # ---- guard counters
-(FL_SUBSTEP, FL_ENTR_CLIP, FL_CYC_CLIP, FL_XJET_CLIP) = range(4)
-N_FL = 4
+(FL_SUBSTEP, FL_ENTR_CLIP, FL_CYC_CLIP, FL_XJET_CLIP, FL_MB_UNIT, FL_MB_STEP, FL_SUBCYCLE_CAP) = range(7)
+N_FL = 7
+#: units named by the per-step mass-balance check (``FL_MB_UNIT``; 0 = balance held)
+MB_UNITS = {1: "bed (erosion, reclassification and debris)", 2: "circulation loop (entrainment, freeboard, "
+            "cyclones, recycle legs)", 3: "make-up"}
+#: per-step mass-balance tolerance, relative to the reference inventory
+MB_TOL = 1e-9
+#: most loop sub-cycles per step of the fast scheme (work bound; more is capped and flagged)
+MAX_SUBCYCLES = 20000
 # ---- time-series columns
 SERIES_COLUMNS = ["t_s", "m_bed_kg", "m_freeboard_kg", "m_cyclone_kg", "m_recycle_kg", "loss_rate_kg_s",
                   "elutriation_rate_kg_s", "circulation_rate_kg_s", "attrition_jet_kg_s", "attrition_bb_kg_s",

@@ -27,11 +27,11 @@ import numpy as np
 from scipy import optimize, stats
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.pbm import flowsheet, hydro, ledger, solver
-from labreduce.pbm.config import FlowsheetConfig, Segment
+from labreduce.pbm import flowsheet, hydro, ledger, numerics, solver
+from labreduce.pbm.config import BOUNDS, FlowsheetConfig, Segment
 from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping, thesis_kernels
 from labreduce.pbm.results import PBMResult
-from labreduce.pbm.units import classes, deadtime
+from labreduce.pbm.units import classes, deadtime, freeboard
 from labreduce.physics import fluidisation as fl
 from labreduce.physics.entrainment import bed_height_ratio
 from labreduce.physics.fluidisation import G_PBM
@@ -42,11 +42,19 @@ from labreduce.readers.psd import bed_psd_classes
 # ------------------------------------------------------------------------------------------------ grid and PSD
 
 def class_edges(cfg: FlowsheetConfig, n_classes: int | None = None) -> np.ndarray:
-    """Class edges [m]: explicit ``edges_um`` or N equal classes on [0, d_max] (Table 6-4: 490 × 1.5 µm)."""
+    """Class edges [m]: explicit ``edges_um``, N equal classes on [0, d_max] (``grid = "uniform"``, Table 6-4:
+    490 × 1.5 µm) or a first class [0, d_min] and N − 1 geometric classes from d_min to d_max
+    (``grid = "geometric"``, the converged numerics)."""
     sim = cfg.simulation
     if sim["edges_um"] is not None and n_classes is None:
         return np.asarray(sim["edges_um"], float) * 1e-6
     n = int(n_classes or sim["n_classes"])
+    lo, hi = BOUNDS["simulation.n_classes"]
+    if not lo <= n <= hi:
+        raise InputError("class count outside the supported range", field="simulation.n_classes", got=n,
+                         expected=f"{lo} to {hi}")
+    if sim.get("grid", "uniform") == "geometric":
+        return np.concatenate([[0.0], np.geomspace(sim["d_min_um"], sim["d_max_um"], n)]) * 1e-6
     return np.linspace(0.0, sim["d_max_um"], n + 1) * 1e-6
 
 
@@ -93,11 +101,28 @@ def initial_fractions(cfg: FlowsheetConfig, edges_m: np.ndarray) -> np.ndarray:
         src_e = np.asarray(psd["edges_um"], float)
         src_f = np.asarray(psd["fractions"], float)
     else:
-        path = Path(psd["path"])
-        if not path.is_absolute() and cfg.source:
-            path = Path(cfg.source).parent / path
-        src_e, src_f = bed_psd_classes(path)
+        src_e, src_f = bed_psd_classes(config_input_path(cfg, psd["path"], "initial_psd.path"))
     return rebin_fractions(src_e, src_f / src_f.sum(), e_um)
+
+
+def config_input_path(cfg: FlowsheetConfig, name: str, fld: str) -> Path:
+    """The file a configuration names: resolved inside the configuration's folder (a path leaving it, absolute
+    or through ``..`` or a link, is refused) unless the path was given explicitly by the user
+    (``cfg.explicit_paths``, e.g. ``pbm run --initial-psd FILE``)."""
+    path = Path(name)
+    if fld in cfg.explicit_paths or not cfg.source:  # explicit option, or a mapping built in code (a case)
+        return path
+    base = Path(cfg.source).parent
+    full = (base / path).resolve()
+    try:
+        full.relative_to(base.resolve())
+    except ValueError:
+        raise InputError("a file named in a configuration must lie inside the configuration's folder (pass it "
+                         "with an explicit option, e.g. --initial-psd, to read it from elsewhere)", field=fld,
+                         got=name) from None
+    if not full.is_file():
+        raise InputError("file named in the configuration not found", field=fld, got=name)
+    return full
 
 
 def rebin_fractions(src_edges, src_frac, new_edges) -> np.ndarray:
@@ -217,6 +242,27 @@ class Model:
         return float(optimize.brentq(f, 1e-8, hi, xtol=1e-14))
 
 
+def check_debris(k: AttritionKernels, edges: np.ndarray) -> None:
+    """Refuse debris PSDs the method cannot represent: beta shapes that are not integrable densities
+    (e_a, e_b ≤ −1), mixture weights outside [0, 1] (β = 1 − c X_jet for any X_jet in [0, 1], Eq 6-62, and the
+    cyclone's β), and debris as large as the largest mother (d_max^de at or above the grid's top edge)."""
+    for name in ("ea1", "eb1", "ea2", "eb2"):
+        v = getattr(k, name)
+        if not v > -1.0 or v > 1e3:
+            raise InputError("debris beta exponent makes the PSD non-integrable (Beta(e+1) needs e > -1)",
+                             field=f"kernels.{name}", got=v, expected="-1 < e <= 1000")
+    if not 0.0 <= k.c_beta <= 1.0:
+        raise InputError("debris mixture weight beta = 1 - c X_jet leaves [0, 1] (negative debris)",
+                         field="kernels.c_beta", got=k.c_beta, expected="0 <= c_beta <= 1")
+    if not 0.0 <= k.beta_cyc <= 1.0:
+        raise InputError("cyclone debris mixture weight outside [0, 1] (negative debris)", field="kernels.beta_cyc",
+                         got=k.beta_cyc, expected="0 <= beta_cyc <= 1")
+    if not k.d_max_debris < edges[-1]:
+        raise InputError("debris larger than its mother: the maximum debris size reaches the largest class",
+                         field="kernels.d_max_debris", got=k.d_max_debris,
+                         expected=f"< {edges[-1]:.4g} m (simulation.d_max_um)")
+
+
 def build(cfg: FlowsheetConfig, kernels: AttritionKernels | None = None, *, n_classes: int | None = None,
           kernel_source: str | None = None) -> Model:
     """Build a :class:`Model` from a validated flowsheet (kernels: thesis set of ``cfg.kernel_set`` by default)."""
@@ -228,19 +274,30 @@ def build(cfg: FlowsheetConfig, kernels: AttritionKernels | None = None, *, n_cl
     rho = g["rho"] or rho
     mu = g["mu"] or mu
     edges = class_edges(cfg, n_classes)
+    check_debris(k, edges)
     x0 = initial_fractions(cfg, edges)
     return Model(cfg, k, edges, x0, rho, mu, kernel_source=kernel_source or f"thesis {cfg.kernel_set}")
 
 
 # ------------------------------------------------------------------------------------------------ run
 
+def _finite_in(v, fld: str, what: str) -> float:
+    """A user-given number (a CLI option or API argument) inside ``BOUNDS[fld]``: 0, negative, inf, NaN refused."""
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number", field=fld, got=v) from None
+    lo, hi = BOUNDS[fld]
+    if not (math.isfinite(v) and v > 0 and lo <= v <= hi):
+        raise InputError(f"{what} must be a finite positive number", field=fld, got=v, expected=f"{lo:g} to {hi:g}")
+    return v
+
+
 def _scheme_and_step(sim: dict, scheme: str | None, dt: float | None) -> tuple[str, float]:
     scheme = scheme or sim["scheme"]
     if scheme not in ("thesis", "fast"):
         raise InputError("unknown scheme", field="simulation.scheme", got=scheme, expected="thesis or fast")
-    dt = float(dt or sim["dt_s"])
-    if not dt > 0:
-        raise InputError("time step must be positive", field="simulation.dt_s", got=dt)
+    dt = _finite_in(sim["dt_s"] if dt is None else dt, "simulation.dt_s", "time step")
     return scheme, dt
 
 
@@ -248,9 +305,7 @@ def _segments_until(schedule: list, t_days: float | None) -> tuple[list, float]:
     """The schedule cut (or its last condition continued) to ``t_days``, and the end time [s]."""
     if t_days is None:
         return schedule, schedule[-1].t_end_s
-    t_end = float(t_days) * 86400.0
-    if t_end <= 0:
-        raise InputError("simulated time must be positive", field="simulation.t_days", got=t_days)
+    t_end = _finite_in(t_days, "simulation.t_days", "simulated time [days]") * 86400.0
     kept = []
     for s in schedule:
         if s.t_start_s < t_end:
@@ -287,6 +342,39 @@ def debris_cdfs(model: Model) -> tuple[np.ndarray, np.ndarray]:
     return cdf1, cdf2
 
 
+#: most class updates (steps × classes, plus loop sub-cycles × entrained classes) a run may take: a few tens of
+#: seconds of compiled arithmetic; more is refused before the run starts (bounded work for any input)
+MAX_CLASS_UPDATES = 3e10
+
+
+def _check_work(model: Model, scheme: str, dt: float, total_steps: int, st: SegmentSetup, ne: int,
+                m_ref: float) -> None:
+    """Refuse a run whose work is unbounded in practice: too many steps × classes, or (fast scheme) a loop
+    sub-cycled ∝ 1/inventory (a tiny bed), estimated at the initial state."""
+    work = float(total_steps) * model.N
+    if work > MAX_CLASS_UPDATES:
+        raise InputError(f"the run would take {work:.3g} class updates (steps x classes; limit "
+                         f"{MAX_CLASS_UPDATES:.0e}): a larger time step, fewer days or fewer classes",
+                         field="simulation.dt_s", got=dt)
+    if scheme == "fast" and model.cfg.cyclones:
+        k_max = float(freeboard.entrainment_coefficients(model, st, ne).max(initial=0.0))
+        nsub = min(math.ceil(k_max * dt / m_ref), ledger.MAX_SUBCYCLES) if k_max > 0 else 1
+        if float(total_steps) * nsub * ne > MAX_CLASS_UPDATES:
+            raise InputError(f"the inventory is so small that the fast scheme's circulation loop would need "
+                             f"{nsub} sub-cycles per step ({float(total_steps) * nsub * ne:.3g} class updates): "
+                             "a larger inventory or the thesis scheme", field="initial_psd.mass_kg", got=m_ref)
+
+
+def _check_mass_balance(out, dt: float) -> None:
+    """Exit 2 (InputError) when a step broke the mass balance by more than ``ledger.MB_TOL``, naming the unit."""
+    unit = int(out.flags[ledger.FL_MB_UNIT])
+    if unit:
+        k = int(out.flags[ledger.FL_MB_STEP])
+        raise InputError(f"mass balance broken by more than {ledger.MB_TOL:g} (relative) in the "
+                         f"{ledger.MB_UNITS[unit]} at step {k} (t = {k * dt:.6g} s): the inputs drive the method "
+                         "outside what it can represent", field="mass_balance")
+
+
 def _psd_times(sim: dict, psd_times_days, t_end: float) -> list:
     """Snapshot times [days] within the run (the middle of a shortened run if the case's lie beyond it)."""
     psd_times = sorted(float(t) for t in (psd_times_days if psd_times_days is not None else
@@ -308,6 +396,10 @@ def _guard_flags(counts: np.ndarray, substep_limit: float) -> list:
     if counts[ledger.FL_CYC_CLIP]:
         flags.append(Flag("cyclone_extent_clipped", "cyclone", f"cyclone extent per pass reached 1 in "
                           f"{int(counts[2])} class updates; clipped to 1", "warning"))
+    if counts[ledger.FL_SUBCYCLE_CAP]:
+        flags.append(Flag("subcycles_capped", "circulation loop", f"the fast scheme's loop sub-cycles were capped at "
+                          f"{ledger.MAX_SUBCYCLES} in {int(counts[ledger.FL_SUBCYCLE_CAP])} steps (a tiny bed "
+                          "inventory): entrainment is less accurate there", "warning"))
     if counts[ledger.FL_XJET_CLIP]:
         flags.append(Flag("jet_exceeds_bed", "bed", "jet height exceeded the bed height; X_jet clipped to 1",
                           "warning"))
@@ -375,6 +467,7 @@ def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_d
     slots = int(nlag_max * 1.5) + 4  # room for dead times that grow as the bed changes (h_bed in tau_freeboard)
     save_every = max(1, int(round(sim["save_dt_s"] / dt)))
     total_steps = sum(int(round((s.t_end_s - s.t_start_s) / dt)) for s in segs)
+    _check_work(model, scheme, dt, total_steps, s0[0], ne, m_ref)
     out = solver.Outputs(np.zeros(ledger.N_AC), np.zeros(ledger.N_FL, np.int64),
                          np.full((total_steps // save_every + 2, ledger.N_SERIES), np.nan), np.zeros(100000),
                          np.zeros(100000))
@@ -400,6 +493,7 @@ def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_d
                          bar)
     if bar is not None:
         bar.close()
+    _check_mass_balance(r.out, dt)
     return _result(model, r, scheme, dt, time.perf_counter() - t0, seg_info, m_ref, ne)
 
 
@@ -423,3 +517,25 @@ def _result(model: Model, r: _Run, scheme: str, dt: float, wall: float, seg_info
                      guard_counts={"substeps": int(counts[0]), "entrainment_clipped": int(counts[1]),
                                    "cyclone_clipped": int(counts[2]), "x_jet_clipped": int(counts[3])},
                      ne=ne)
+
+
+def companion(model: Model) -> Model:
+    """The same model on every other class edge (half the classes), for the discretisation-error estimate."""
+    edges = numerics.coarse_edges(model.edges)
+    return Model(model.cfg, model.kernels, edges, initial_fractions(model.cfg, edges), model.rho_g, model.mu_g,
+                 kernel_source=model.kernel_source)
+
+
+def run_with_error_estimate(model: Model, **kw) -> PBMResult:
+    """:func:`run`, plus the companion run on half the classes; the result's ``discretisation`` holds the
+    estimated relative error per metric and a ``discretisation_error`` flag when it exceeds 0.5 %."""
+    res = run(model, **kw)
+    kw = {k: v for k, v in kw.items() if k != "progress"}
+    coarse = run(companion(model), **kw)
+    errs = numerics.relative_errors(numerics.metrics(res), numerics.metrics(coarse))
+    res.discretisation = numerics.summary(errs, model.N, coarse.model.N)
+    res.discretisation["numerics"] = model.cfg.simulation.get("numerics") or "thesis"
+    f = numerics.flag(res.discretisation)
+    if f is not None:
+        res.flags.append(f)
+    return res

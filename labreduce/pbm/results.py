@@ -51,6 +51,7 @@ class PBMResult:
     flags: list = field(default_factory=list)
     guard_counts: dict = field(default_factory=dict)
     ne: int = 0
+    discretisation: dict | None = None  # the estimated discretisation error (labreduce.pbm.numerics)
 
     # ------------------------------------------------------------------ derived numbers
     @property
@@ -139,6 +140,10 @@ class PBMResult:
             "bed_d32_um": self.bed_d32_um,
             "bed_d43_um": self.bed_d43_um,
             "loss_d32_um": self.loss_d32_um,
+            "numerics": self.model.cfg.simulation.get("numerics") or "thesis",
+            "grid": "explicit edges" if self.model.cfg.simulation.get("edges_um") is not None else
+            self.model.cfg.simulation.get("grid", "uniform"),
+            "discretisation_error": self.discretisation,
         }
 
     def details(self) -> dict:
@@ -173,9 +178,28 @@ class PBMResult:
                                                      if j["makeups"] else ""),
                  f"  bed d32 {j['bed_d32_um']:.2f} um, d43 {j['bed_d43_um']:.2f} um; loss d32 "
                  f"{j['loss_d32_um']:.2f} um"]
+        if self.discretisation:
+            lines.append("  discretisation error (estimated): " + self._error_text())
         for f in self.flags:
             lines.append(f"  {f}")
         return "\n".join(lines)
+
+    def _error_text(self) -> str:
+        d = self.discretisation
+        parts = []
+        for k, name in (("bed_d32_um", "bed d32"), ("bed_d43_um", "d43"), ("mass_lost_kg", "mass lost"),
+                        ("makeup_times", "make-up times")):
+            v = d["relative_error"][k]
+            parts.append(f"{name} {'different make-up count' if v is None else f'{100 * v:.2g} %'}")
+        return ", ".join(parts) + f" ({d['n_classes']} against {d['n_classes_companion']} classes)"
+
+    def error_table(self) -> pd.DataFrame:
+        """The discretisation-error estimate as a table (empty when none was made)."""
+        if not self.discretisation:
+            return pd.DataFrame(columns=["metric", "estimated relative error [%]"])
+        rows = [{"metric": k, "estimated relative error [%]": (float("inf") if v is None else 100 * v)}
+                for k, v in self.discretisation["relative_error"].items()]
+        return pd.DataFrame(rows)
 
     # ------------------------------------------------------------------ report document (labreduce.reports)
     kind = "pbm"
@@ -229,6 +253,10 @@ class PBMResult:
         figs = self.figures()
         return [methods,
                 Section("Mass balance, attrition and sizes", [Table("Final values", bal)]),
+                Section("Discretisation error", [
+                    Paragraph("Estimated from a companion run on every other class edge (Richardson, p = 1): "
+                              + (self._error_text() if self.discretisation else "not estimated for this run") + "."),
+                    Table("Estimated relative error per metric", self.error_table())]),
                 Section("Pre-processing per schedule segment", [Table("Segment constants", segs)]),
                 Section("Time series", [Figure("Rates, attrition by source, bed sizes and inventory",
                                                figs["time_series"])]),

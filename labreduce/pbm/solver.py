@@ -104,7 +104,7 @@ def run_steps(nsteps, bed_m, bed_n, rfrac, lines, units, settings, grid, out):
         flowsheet.transport(units, bed_m, bed_n, rfrac, lines, st, dsz, settings.ncyc, ne, grid, dt, acc, out.flags)
         acc[L.AC_T] += dt
         acc[L.AC_STEP] += 1.0
-        flowsheet.make_up(units, bed_m, bed_n, grid.mid, acc, out.makeup_t, out.makeup_m)
+        flowsheet.make_up(units, bed_m, bed_n, grid.mid, acc, out.flags, out.makeup_t, out.makeup_m)
         if int(acc[L.AC_STEP]) % settings.save_every == 0:
             _save(out, bed_m, bed_n, lines, settings.ncyc, settings.save_every * dt)
     return 0
