@@ -1,9 +1,9 @@
 """PBM speed benchmark on the CFB default case cfb-3 (Table 6-6: 490 classes, 10 days, make-up at 0.5 % loss).
 
 Prints steps/s, wall time and the ratio to the thesis's Matlab code (150 steps/s, 3.2 h for this case), for
-  1. the thesis scheme at dt = 0.5 s (bar: <= 60 s on one core),
-  2. the thesis scheme at dt = 0.1 s (the reference solution),
-  3. the fast scheme (bar: <= 2 s; bed d32, d43 and mass lost within 0.5 % of (2), same number of make-ups).
+  1. the thesis scheme at dt = 0.5 s on 490 equal classes (issue 20's bar: <= 3 s on one core),
+  2. the thesis scheme at dt = 0.1 s (a finer-step comparison on the same grid),
+  3. the fast scheme at the converged preset (geometric grid, 200 classes, dt 600 s; issue 20's bar: <= 0.3 s).
 
     python benchmarks/pbm_speed.py [--days 10] [--fast-dt 60] [--skip-reference] [--json]
     python benchmarks/pbm_speed.py --against REV [--days 0.5] [--fast-days D] [--repeats 3] [--json]
@@ -35,9 +35,20 @@ from labreduce import pbm  # noqa: E402
 THESIS_STEPS_PER_S = 150.0
 
 
+def run_cfb3(scheme, dt, days):
+    """cfb-3 with the thesis numerics (490 equal classes) for the thesis scheme and the converged preset
+    (geometric grid, within 0.5 %) for the fast scheme; a tree before issue 20 has no ``numerics`` and runs its
+    own defaults (490 equal classes for both)."""
+    try:
+        return pbm.run_case("cfb-3", numerics="thesis" if scheme == "thesis" else "converged", scheme=scheme, dt=dt,
+                            t_days=days)
+    except TypeError:
+        return pbm.run_case("cfb-3", scheme=scheme, dt=dt, t_days=days)
+
+
 def timed(scheme, dt, days):
     t, c = time.perf_counter(), time.process_time()
-    res = pbm.run_case("cfb-3", scheme=scheme, dt=dt, t_days=days)
+    res = run_cfb3(scheme, dt, days)
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     res.cpu_s = cpu
     return res, wall
@@ -60,7 +71,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def worker(scheme: str, dt: float, days: float) -> dict:
     """One timed run of cfb-3 in this process (after a warm-up that loads the numba cache)."""
-    pbm.run_case("cfb-3", scheme=scheme, dt=dt, t_days=min(days, 0.001 if scheme == "thesis" else 0.01))
+    run_cfb3(scheme, dt, min(days, 0.001 if scheme == "thesis" else 0.01))
     res, wall = timed(scheme, dt, days)
     return {"wall_s": wall, "cpu_s": res.cpu_s, "steps": res.steps, "bed_d32_um": res.bed_d32_um,
             "mass_lost": res.mass_lost, "package": pbm.__file__}
@@ -117,7 +128,8 @@ def against(rev: str, days: float, fast_dt: float, repeats: int, as_json: bool, 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--days", type=float, default=None, help="simulated days (default 10; 0.5 with --against)")
-    ap.add_argument("--fast-dt", type=float, default=60.0)
+    ap.add_argument("--fast-dt", type=float, default=600.0, help="fast scheme step [s] (default: the converged "
+                    "preset's 600 s)")
     ap.add_argument("--skip-reference", action="store_true", help="skip the dt = 0.1 s thesis run")
     ap.add_argument("--against", metavar="REV", help="time this tree against git revision REV side by side")
     ap.add_argument("--repeats", type=int, default=3, help="with --against: runs of each tree (alternating)")
@@ -132,8 +144,8 @@ def main(argv=None):
     if a.against:
         return against(a.against, a.days or 0.5, a.fast_dt, a.repeats, a.json, a.fast_days)
     a.days = a.days or 10.0
-    pbm.run_case("cfb-3", scheme="thesis", dt=0.5, t_days=0.001)  # compile / load the numba cache
-    pbm.run_case("cfb-3", scheme="fast", dt=a.fast_dt, t_days=0.01)
+    run_cfb3("thesis", 0.5, 0.001)  # compile / load the numba cache
+    run_cfb3("fast", a.fast_dt, 0.01)
     rows = []
     res, wall = timed("thesis", 0.5, a.days)
     rows.append(row("thesis dt=0.5 s", res, wall))
@@ -151,7 +163,8 @@ def main(argv=None):
     if a.json:
         print(json.dumps({"rows": rows, "fast_vs_reference_percent": cmp}, indent=2))
         return 0
-    print(f"cfb-3, {a.days:g} days, 490 classes; thesis Matlab: {THESIS_STEPS_PER_S:g} steps/s")
+    print(f"cfb-3, {a.days:g} days; thesis scheme on 490 equal classes, fast scheme at the converged preset; "
+          f"thesis Matlab: {THESIS_STEPS_PER_S:g} steps/s")
     for r in rows:
         print(f"  {r['run']:<30} {r['steps']:>9} steps  {r['wall_s']:>8.2f} s wall ({r['cpu_s']:.2f} s CPU)  {r['steps_per_s']:>10.0f} steps/s "
               f"(x{r['ratio_to_150_steps_per_s']:g}; {r['speedup_vs_thesis_matlab_same_simulated_time']:g}x faster than "

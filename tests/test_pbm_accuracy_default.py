@@ -1,5 +1,6 @@
-"""`pbm run --accuracy TOL` takes its numerics from the work-precision table; flowsheet files without numerics
-get the 0.5 % setting by default; explicit options win."""
+"""`pbm run --accuracy TOL` takes its numerics from the work-precision table; named cases and flowsheet files
+without numerics run at the converged preset by default (issue 20), ``--numerics thesis`` at Table 6-4's;
+explicit options win."""
 import json
 import re
 
@@ -20,16 +21,21 @@ def test_accuracy_chooses_the_table_setting(capsys):
     assert (doc["n_classes"], doc["dt_s"], doc["scheme"]) == (n, dt, scheme)
 
 
-def test_named_case_keeps_thesis_numerics_without_accuracy(capsys):
-    doc = _run(capsys, "--case", "fb-2")
-    assert doc["n_classes"] == 490 and doc["scheme"] == "thesis"
+def test_named_case_runs_converged_by_default_and_thesis_on_request(capsys):
+    from labreduce.pbm.numerics import CONVERGED
+
+    doc = _run(capsys, "--case", "fb-2", "--no-error-estimate")
+    assert (doc["n_classes"], doc["scheme"], doc["grid"], doc["numerics"]) == (
+        CONVERGED["n_classes"], "fast", "geometric", "converged")
+    doc = _run(capsys, "--case", "fb-2", "--numerics", "thesis", "--no-error-estimate")
+    assert (doc["n_classes"], doc["scheme"], doc["dt_s"], doc["grid"]) == (490, "thesis", 0.5, "uniform")
 
 
-def test_flowsheet_without_numerics_gets_the_half_percent_setting(tmp_path, capsys):
+def test_flowsheet_without_numerics_gets_the_converged_preset(tmp_path, capsys):
     from pathlib import Path
 
     import labreduce.pbm
-    from labreduce.cli.pbm import DEFAULT_ACCURACY
+    from labreduce.pbm.numerics import CONVERGED
 
     src = Path(labreduce.pbm.__file__).parent / "data" / "cfb_default.toml"
     text = src.read_text()
@@ -37,10 +43,9 @@ def test_flowsheet_without_numerics_gets_the_half_percent_setting(tmp_path, caps
     text = re.sub(r"(?m)^\s*(n_classes|dt_s|scheme|edges_um)\s*=.*$", "", text)
     cfg = tmp_path / "no_numerics.toml"
     cfg.write_text(text)
-    n, dt, scheme = choose_grid(DEFAULT_ACCURACY, metrics="all")
-    doc = _run(capsys, "--config", str(cfg))
-    assert (doc["n_classes"], doc["dt_s"], doc["scheme"]) == (n, dt, scheme)
-    doc = _run(capsys, "--config", str(cfg), "--classes", "200")
+    doc = _run(capsys, "--config", str(cfg), "--no-error-estimate")
+    assert (doc["n_classes"], doc["dt_s"], doc["scheme"]) == (CONVERGED["n_classes"], CONVERGED["dt_s"], "fast")
+    doc = _run(capsys, "--config", str(cfg), "--classes", "200", "--no-error-estimate")
     assert doc["n_classes"] == 200  # an explicit option wins
 
 

@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "labreduce" / "pbm" / "data"
 JSON_KEYS = {"case", "scheme", "dt_s", "steps", "wall_s", "t_days", "n_classes", "dt_max_s", "d_min_jet_um",
              "d_min_cyc_um", "mass_initial_kg", "mass_makeup_kg", "mass_lost_kg", "mass_final_kg",
-             "mass_balance_rel_error", "attrition_kg", "makeups", "bed_d32_um", "bed_d43_um", "loss_d32_um"}
+             "mass_balance_rel_error", "attrition_kg", "makeups", "bed_d32_um", "bed_d43_um", "loss_d32_um",
+             "numerics", "grid", "discretisation_error"}  # the last three: issue 20
 
 
 @pytest.fixture(autouse=True)
@@ -103,10 +104,11 @@ def test_dt_above_dt_max_exits_2(capsys):
     assert "simulation.dt_s" in err and "dt_max" in err
 
 
-def test_strict_kernel_validity_exits_2(capsys):
-    # Table 6-6 cfb-7: u_jet 115 m/s is outside the jet correlation's 30-55 m/s
-    assert main(["pbm", "run", "--case", "cfb-7", "--days", "0.01", "--classes", "98", "--strict"]) == 2
-    assert "validity" in capsys.readouterr().err
+def test_strict_kernel_validity_exits_3(capsys):
+    # Table 6-6 cfb-7: u_jet 115 m/s is outside the jet correlation's 30-55 m/s: flagged, exit 3 with --strict
+    assert main(["pbm", "run", "--case", "cfb-7", "--days", "0.01", "--classes", "98", "--strict",
+                 "--no-error-estimate"]) == 3
+    assert "validity" in capsys.readouterr().out
 
 
 def test_toml_two_cyclones_in_series_conserves_mass():

@@ -90,7 +90,28 @@ def print_doc(doc: dict) -> None:
     sys.stdout.flush()
 
 
+def _pbm_speed(args) -> int:
+    """``bench pbm --speed``: benchmarks/pbm_speed.py (thesis scheme and fast converged scheme on cfb-3, steps/s,
+    ratio to the thesis's 150 steps/s; ``--against REV`` side by side with an earlier implementation)."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "pbm_speed.py"
+    if not path.is_file():
+        raise CommandError(f"pbm_speed.py is a repository benchmark (not installed): {path} not found")
+    argv = ["--skip-reference"] + (["--days", str(args.days)] if args.days else [])
+    argv += (["--against", args.against] if args.against else []) + (["--json"] if args.json else [])
+    old = sys.argv
+    try:
+        sys.argv = [str(path)] + argv
+        runpy.run_path(str(path), run_name="__main__")
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    finally:
+        sys.argv = old
+    return 0
+
+
 def cmd_pbm(args) -> int:
+    if args.speed or args.against:
+        return _pbm_speed(args)
     import matplotlib  # heavy: loaded only by the charting command
 
     matplotlib.use("Agg")
@@ -162,6 +183,10 @@ def register(subparsers) -> None:
     s.add_argument("--report", action="store_true", help="also write work_precision_report.pdf")
     s.add_argument("--from-table", nargs="?", const="packaged", default=None, metavar="FILE",
                    help="no simulation: chart and report a sweep already run (default: the packaged table)")
+    s.add_argument("--speed", action="store_true",
+                   help="speed instead: thesis scheme (490 classes, dt 0.5 s) and the fast converged scheme on cfb-3 "
+                        "(default 10 days), steps/s and the ratio to the thesis's 150 steps/s")
+    s.add_argument("--against", metavar="REV", help="with --speed: side by side with git revision REV")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_pbm)
     g = sub.add_parser("grid", help="cheapest PBM classes/dt/scheme for a relative error, from the packaged table")

@@ -18,7 +18,7 @@ from labreduce.kinds.jet.validation import history_material, validate
 from labreduce.pbm import cases
 from labreduce.pbm.grid import choose_grid
 from labreduce.pbm.kernels import from_kernel_set, thesis_kernels
-from labreduce.pbm import numerics
+from labreduce.pbm import numerics, sensitivity
 from labreduce.pbm.model import build, run, run_with_error_estimate
 
 
@@ -162,6 +162,21 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def cmd_sensitivity(args) -> int:
+    if args.case not in cases.case_names():
+        raise InputError("unknown case", field="case", got=args.case, expected=", ".join(cases.case_names()))
+    res = sensitivity.run(args.case, t_days=args.days, numerics_name=args.numerics, n_classes=args.classes,
+                          progress=progress)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_json(out / "sensitivity.json", res.to_json())
+        write_csv(out / "sensitivity.csv", res.table())
+        save_figure(res.figure(), out / "sensitivity_tornado.png")
+    emit(args, res.to_json(), res.report())
+    return 0
+
+
 def cmd_cases(args) -> int:
     names = cases.case_names()
     emit(args, {"cases": names}, "\n".join(cases.describe(n) for n in names))
@@ -222,6 +237,18 @@ def register(sub) -> None:
     v.add_argument("--json", action="store_true")
     v.add_argument("--strict", action="store_true")
     v.set_defaults(func=cmd_validate)
+    se = ps.add_parser("sensitivity", help="effect of each open modelling choice on a case (table, tornado chart)",
+                       description="Run a named case once with its defaults and once per alternative of each open "
+                                   "modelling choice ([model] table and the other choices the thesis leaves open), "
+                                   "at the same numerics; report the change in mass lost, make-ups, bed and debris "
+                                   "d32 and the attrition shares.")
+    se.add_argument("--case", required=True, metavar="NAME")
+    se.add_argument("--days", type=float, metavar="D", help="simulated time [days] (default: the case's)")
+    se.add_argument("--numerics", choices=numerics.PRESETS, default="converged")
+    se.add_argument("--classes", type=int, metavar="N", help="class count (default: the preset's)")
+    se.add_argument("--out", metavar="DIR", help="write sensitivity.json, sensitivity.csv, sensitivity_tornado.png")
+    se.add_argument("--json", action="store_true")
+    se.set_defaults(func=cmd_sensitivity)
     c = ps.add_parser("cases", help="list the named cases")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_cases)

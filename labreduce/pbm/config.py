@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from labreduce.core.errors import InputError
+from labreduce.pbm import numerics
 from labreduce.pbm.kernels import AttritionKernels, kernels_from_mapping
 
 BED_DEFAULTS = {"name": "bed", "d_bed": 0.1, "h_tot": 0.986, "n_or": 1, "d_or": 0.005, "u_jet": 55.0,
@@ -48,8 +49,7 @@ GAS_DEFAULTS = {"name": "air", "T_K": 298.15, "P_Pa": 101325.0, "rho": None, "mu
 PSD_DEFAULTS = {"mass_kg": 3.2, "kind": "gaussian", "mean_um": 338.8, "d32_um": 294.7, "sigma_um": None,
                 "edges_um": None, "fractions": None, "path": None}
 MAKEUP_DEFAULTS = {"tolerance": 0.005}
-MODEL_DEFAULTS = {"debris_beta_norm": "gamma", "u_mf": "recomputed", "u_sup": "flow", "cyclone_friction": "constant",
-                  "vortex_finder_stream": False}
+MODEL_DEFAULTS = {"debris_beta_norm": "gamma", "u_mf": "recomputed", "u_sup": "flow"}
 UNIT_TYPES = {"bed": BED_DEFAULTS, "cyclone": CYCLONE_DEFAULTS, "recycle": RECYCLE_DEFAULTS}
 TOP_KEYS = {"name", "description", "kernel_set", "simulation", "material", "gas", "kernels", "initial_psd",
             "makeup", "units", "schedule", "model"}
@@ -68,10 +68,6 @@ MODEL_CHOICES = {
              "each segment's start"),
     "u_sup": (("flow", "printed"), "Eq 6-33 u_sup = Q/A (0.1375 m/s at 55 m/s) against the printed 0.139 m/s of "
               "Table 6-4 (scaled by Q)"),
-    "cyclone_friction": (("constant", "loading"), "VDI L3.4: pure-gas wall friction lambda_0 (thesis) against "
-                         "the loading-dependent lambda(mu) = lambda_0 (1 + 2 sqrt(mu))"),
-    "vortex_finder_stream": ((False, True), "choice: the vortex-finder short-circuit stream omitted (thesis "
-                             "Eqs 6-72..6-76 reduced) against included (VDI L3.4)"),
 }
 
 
@@ -257,6 +253,7 @@ def _simulation(raw: dict) -> dict:
     if sim["numerics"] not in (None, "thesis", "converged"):
         raise InputError("unknown numerics", field="simulation.numerics", got=sim["numerics"],
                          expected="thesis or converged")
+    numerics.preset_defaults(sim, raw.get("simulation") or {})
     for k in ("dt_s", "t_days", "save_dt_s", "d_max_um", "d_min_um"):
         sim[k] = _bounded(sim[k], f"simulation.{k}", positive=True)
     sim["n_classes"] = _bounded(sim["n_classes"], "simulation.n_classes", positive=True, integer=True)

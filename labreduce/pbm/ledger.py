@@ -20,7 +20,10 @@ MB_UNITS = {1: "bed (erosion, reclassification and debris)", 2: "circulation loo
 #: per-step mass-balance tolerance, relative to the reference inventory
 MB_TOL = 1e-9
 #: most loop sub-cycles per step of the fast scheme (work bound; more is capped and flagged)
-MAX_SUBCYCLES = 20000
+MAX_SUBCYCLES = 1000
+#: most circulation-loop passes a fast-scheme run may need (≈ 20 µs each): the loop is sub-cycled so that no class
+#: meets the freeboard more than once per pass, i.e. t_end × max K*A / M_bed passes, ∝ 1/inventory
+MAX_LOOP_PASSES = 2e6
 # ---- time-series columns
 SERIES_COLUMNS = ["t_s", "m_bed_kg", "m_freeboard_kg", "m_cyclone_kg", "m_recycle_kg", "loss_rate_kg_s",
                   "elutriation_rate_kg_s", "circulation_rate_kg_s", "attrition_jet_kg_s", "attrition_bb_kg_s",

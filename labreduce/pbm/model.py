@@ -200,7 +200,7 @@ class Model:
         rho_p = cfg.material["rho_p"]
         A = self.area
         Q = fl.orifice_flow(seg.u_jet, seg.d_or, bed["n_or"]) + seg.q_pb  # Eq 6-33 (jet + porous base)
-        u_sup = Q / A
+        u_sup = Q / A * (U_SUP_PRINTED_FACTOR if cfg.model["u_sup"] == "printed" else 1.0)
         if u_sup <= 0:
             raise InputError("no fluidising gas (u_jet and q_pb are zero)", field="schedule.u_jet")
         u_mf = cfg.simulation["u_mf_m_s"] or fl.u_mf_baeyens_geldart(d32, rho_p, self.rho_g, self.mu_g, g=G_PBM)
@@ -330,8 +330,19 @@ def _check_step(scheme: str, dt: float, s: SegmentSetup, where: str = "") -> Non
         f"--scheme fast", field="simulation.dt_s", got=dt, expected=f"<= {s.dt_max:.4g}")
 
 
+def factorial_area(ea: float, eb: float) -> float:
+    """Area of Eq 6-60 as printed: (⌊a⌋+⌊b⌋+1)!/(⌊a⌋!⌊b⌋!) with the real exponents, i.e. that prefactor times
+    B(a+1, b+1) (1 for integer exponents)."""
+    ia, ib = math.floor(ea), math.floor(eb)
+    log_pref = math.lgamma(ia + ib + 2) - math.lgamma(ia + 1) - math.lgamma(ib + 1)
+    log_beta = math.lgamma(ea + 1) + math.lgamma(eb + 1) - math.lgamma(ea + eb + 2)
+    return math.exp(log_pref + log_beta)
+
+
 def debris_cdfs(model: Model) -> tuple[np.ndarray, np.ndarray]:
-    """The two beta CDFs of the debris PSD (Eq 6-60) at the class edges, each normalised to 1 at the last edge."""
+    """The two beta CDFs of the debris PSD (Eq 6-60) at the class edges, each normalised to 1 at the last edge
+    (``model.debris_beta_norm = "gamma"``) or to the area of Eq 6-60 as printed (``"factorial"``: the mixture
+    weights β, 1 − β then act on unequal areas; the mixture is renormalised to the debris mass)."""
     k = model.kernels
     z = np.clip(model.edges / k.d_max_debris, 0, 1)
     cdf1 = stats.beta.cdf(z, k.ea1 + 1, k.eb1 + 1)
@@ -339,8 +350,14 @@ def debris_cdfs(model: Model) -> tuple[np.ndarray, np.ndarray]:
     cdf1[0] = cdf2[0] = 0.0
     cdf1 = cdf1 / cdf1[-1] if cdf1[-1] > 0 else cdf1
     cdf2 = cdf2 / cdf2[-1] if cdf2[-1] > 0 else cdf2
+    if model.cfg.model["debris_beta_norm"] == "factorial":
+        cdf1 = cdf1 * factorial_area(k.ea1, k.eb1)
+        cdf2 = cdf2 * factorial_area(k.ea2, k.eb2)
     return cdf1, cdf2
 
+
+#: ``model.u_sup = "printed"``: Table 6-4's 0.139 m/s against Q/A = 0.1375 m/s at its 55 m/s, 5 mm jet
+U_SUP_PRINTED_FACTOR = 0.139 / (fl.orifice_flow(55.0, 0.005, 1) / fl.column_area(0.1))
 
 #: most class updates (steps × classes, plus loop sub-cycles × entrained classes) a run may take: a few tens of
 #: seconds of compiled arithmetic; more is refused before the run starts (bounded work for any input)
@@ -358,11 +375,12 @@ def _check_work(model: Model, scheme: str, dt: float, total_steps: int, st: Segm
                          field="simulation.dt_s", got=dt)
     if scheme == "fast" and model.cfg.cyclones:
         k_max = float(freeboard.entrainment_coefficients(model, st, ne).max(initial=0.0))
-        nsub = min(math.ceil(k_max * dt / m_ref), ledger.MAX_SUBCYCLES) if k_max > 0 else 1
-        if float(total_steps) * nsub * ne > MAX_CLASS_UPDATES:
+        passes = max(float(total_steps), total_steps * dt * k_max / m_ref)
+        if passes > ledger.MAX_LOOP_PASSES:
             raise InputError(f"the inventory is so small that the fast scheme's circulation loop would need "
-                             f"{nsub} sub-cycles per step ({float(total_steps) * nsub * ne:.3g} class updates): "
-                             "a larger inventory or the thesis scheme", field="initial_psd.mass_kg", got=m_ref)
+                             f"{passes:.3g} passes (limit {ledger.MAX_LOOP_PASSES:.0e}; sub-cycles grow as "
+                             "1/inventory): a larger inventory, a shorter run or the thesis scheme",
+                             field="initial_psd.mass_kg", got=m_ref)
 
 
 def _check_mass_balance(out, dt: float) -> None:
@@ -473,7 +491,7 @@ def run(model: Model, *, scheme: str | None = None, dt: float | None = None, t_d
                          np.zeros(100000))
     r = _Run(bed_m, bed_n, np.zeros(ne), deadtime.delay_lines(flowsheet.n_lines(ncyc), slots, ne), out,
              {0.0: bed_m.copy()})  # rfrac: return fraction of the circulation loop per class (fast scheme)
-    grid = classes.size_grid(model.edges, *debris_cdfs(model))
+    grid = classes.size_grid(model.edges, *debris_cdfs(model), renormalise=cfg.model["debris_beta_norm"] != "gamma")
     settings = solver.Settings(dt, ne, ncyc, save_every)
     psd_times = _psd_times(sim, psd_times_days, t_end)
     u_mf_coef = fl.u_mf_coefficient(cfg.material["rho_p"], model.rho_g, model.mu_g, g=G_PBM)

@@ -34,9 +34,11 @@ PRESETS = ("thesis", "converged")
 
 
 def apply(cfg, numerics: str | None) -> None:
-    """Set the numerics of a validated flowsheet ``cfg`` in place (``None``: the configuration's own, i.e. its
-    ``simulation.numerics`` or, when absent, as written)."""
-    numerics = numerics or cfg.simulation.get("numerics") or "thesis"
+    """Set the numerics of a validated flowsheet ``cfg`` in place: ``"converged"`` (the preset, replacing the
+    grid, class count, scheme and Δt), ``"thesis"`` (as written) or None (leave them as they are: a file's own
+    ``simulation.numerics`` was applied when it was parsed)."""
+    if numerics is None:
+        return
     if numerics not in PRESETS:
         raise InputError("unknown numerics", field="simulation.numerics", got=numerics,
                          expected=" or ".join(PRESETS))
@@ -44,6 +46,14 @@ def apply(cfg, numerics: str | None) -> None:
     if numerics == "converged":
         cfg.simulation.update(CONVERGED)
         cfg.simulation["edges_um"] = None
+
+
+def preset_defaults(sim: dict, given) -> None:
+    """At parse time: ``simulation.numerics = "converged"`` fills the preset's values the file does not give."""
+    if sim.get("numerics") == "converged":
+        for k, v in CONVERGED.items():
+            if k not in given:
+                sim[k] = v
 
 
 def metrics(res) -> dict:

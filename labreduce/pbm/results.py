@@ -9,6 +9,7 @@ import pandas as pd
 
 from labreduce.core.io import save_figure, write_csv, write_json
 from labreduce.pbm import ledger
+from labreduce.pbm.config import MODEL_CHOICES
 from labreduce.reports import Equation, Figure, Paragraph, Section, Table, render_result_report
 
 
@@ -193,6 +194,12 @@ class PBMResult:
             parts.append(f"{name} {'different make-up count' if v is None else f'{100 * v:.2g} %'}")
         return ", ".join(parts) + f" ({d['n_classes']} against {d['n_classes_companion']} classes)"
 
+    def choices_table(self) -> pd.DataFrame:
+        """The [model] options of this run: value, default and the source of the choice."""
+        cfg = self.model.cfg
+        return pd.DataFrame([{"option": f"model.{k}", "value": str(cfg.model[k]), "default": str(allowed[0]),
+                              "source": src} for k, (allowed, src) in MODEL_CHOICES.items()])
+
     def error_table(self) -> pd.DataFrame:
         """The discretisation-error estimate as a table (empty when none was made)."""
         if not self.discretisation:
@@ -257,6 +264,10 @@ class PBMResult:
                     Paragraph("Estimated from a companion run on every other class edge (Richardson, p = 1): "
                               + (self._error_text() if self.discretisation else "not estimated for this run") + "."),
                     Table("Estimated relative error per metric", self.error_table())]),
+                Section("Open modelling choices", [
+                    Paragraph("The choices the thesis leaves open, as run (the [model] table; labreduce pbm "
+                              "sensitivity --case CASE runs each alternative and charts its effect)."),
+                    Table("Modelling choices", self.choices_table())]),
                 Section("Pre-processing per schedule segment", [Table("Segment constants", segs)]),
                 Section("Time series", [Figure("Rates, attrition by source, bed sizes and inventory",
                                                figs["time_series"])]),

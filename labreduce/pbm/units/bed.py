@@ -60,7 +60,8 @@ def parameters(model, st, scheme: str, u_mf_coefficient: float) -> BedParams:
         rho_p=rho_p, rho_g=float(model.rho_g), g=G_PBM, area=float(model.area), u_sup=float(st.u_sup),
         rho_bmf=float(rho_p * (1 - st.eps_mf) + model.rho_g * st.eps_mf), d_or=float(seg.d_or),
         u_jet=float(seg.u_jet), R_jet=float(st.R_jet), slope_bb=float(k.alpha_H_Kc2 * k.c_bb),
-        u_mf_fixed=float(sim["u_mf_m_s"] or (st.u_mf if sim["hydrodynamics"] == "segment" else 0.0)),
+        u_mf_fixed=float(sim["u_mf_m_s"] or (st.u_mf if sim["hydrodynamics"] == "segment" or
+                                             cfg.model["u_mf"] == "fixed" else 0.0)),
         x_jet_fixed=float(st.X_jet), d_min_jet=float(st.d_min_jet), c_beta=float(k.c_beta),
         u_mf_coefficient=float(u_mf_coefficient), substep_limit=float(sim["substep_limit"]),
         hydro_per_step=sim["hydrodynamics"] == "step", exponential=scheme == "fast")
@@ -205,8 +206,13 @@ def add_debris(p, bed_m, bed_n, grid, debris, x_jet):
         cdf1 = grid.cdf1
         cdf2 = grid.cdf2
         mid = grid.mid
+        area = 1.0
+        if grid.renormalise:  # Eq 6-60's printed areas: the mixture renormalised to the debris mass
+            area = beta * cdf1[cdf1.shape[0] - 1] + (1.0 - beta) * cdf2[cdf2.shape[0] - 1]
         for j in range(grid.n_debris):
             fj = beta * (cdf1[j + 1] - cdf1[j]) + (1.0 - beta) * (cdf2[j + 1] - cdf2[j])
+            if grid.renormalise:
+                fj = fj / area
             if fj > 0.0:
                 dm = debris * fj
                 bed_m[j] += dm

@@ -12,7 +12,8 @@ class SizeGrid(NamedTuple):
 
     edges3 : class edges cubed [m³]; mid : class midpoints [m]; cdf1, cdf2 : the two beta CDFs of the debris PSD
     at the edges (Eq 6-60, normalised to 1 at the last edge); n_debris : classes that can receive debris (up to the
-    first edge where both CDFs reach 1).
+    first edge where both CDFs reach 1); renormalise : divide the debris mixture by its area (CDFs not normalised
+    to 1, ``model.debris_beta_norm = "factorial"``).
     """
 
     edges3: np.ndarray
@@ -20,17 +21,18 @@ class SizeGrid(NamedTuple):
     cdf1: np.ndarray
     cdf2: np.ndarray
     n_debris: int
+    renormalise: bool
 
 
-def size_grid(edges: np.ndarray, cdf1: np.ndarray, cdf2: np.ndarray) -> SizeGrid:
+def size_grid(edges: np.ndarray, cdf1: np.ndarray, cdf2: np.ndarray, renormalise: bool = False) -> SizeGrid:
     """Build the :class:`SizeGrid` of class edges [m] and the debris CDFs at those edges."""
     n = len(edges) - 1
     n_de = n
     for j in range(n):
-        if cdf1[j] >= 1.0 and cdf2[j] >= 1.0:
+        if cdf1[j] >= cdf1[-1] and cdf2[j] >= cdf2[-1]:
             n_de = j
             break
-    return SizeGrid(edges ** 3, 0.5 * (edges[1:] + edges[:-1]), cdf1, cdf2, int(n_de))
+    return SizeGrid(edges ** 3, 0.5 * (edges[1:] + edges[:-1]), cdf1, cdf2, int(n_de), bool(renormalise))
 
 
 @njit(cache=True)
