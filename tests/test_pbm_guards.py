@@ -169,6 +169,6 @@ def test_factorial_area_is_one_for_integer_exponents_and_the_option_conserves_ma
     assert model_mod.factorial_area(a, b) == pytest.approx(expected, rel=1e-12)
     raw = pbm.get_case("cfb-3")
     raw["model"] = {"debris_beta_norm": "factorial"}
-    r1 = pbm.run_config(pbm.parse(raw), scheme="fast", dt=600.0, t_days=0.5, n_classes=60)
-    r0 = pbm.run_config(pbm.build_case("cfb-3"), scheme="fast", dt=600.0, t_days=0.5, n_classes=60)
+    r1 = pbm.run_config(pbm.parse(raw), numerics="converged", t_days=0.5, n_classes=60)
+    r0 = pbm.run_config(pbm.build_case("cfb-3"), numerics="converged", t_days=0.5, n_classes=60)
     assert r1.mass_balance_rel_error < 1e-12 and r1.mass_lost != pytest.approx(r0.mass_lost, rel=1e-3)
