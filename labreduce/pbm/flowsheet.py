@@ -186,9 +186,10 @@ def circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs
     circ = 0.0
     for i in range(ne):
         if st.o_m[i] > 0.0:
+            d = cbrt_pos(st.o_m[i] / st.o_n[i])
             loss += st.o_m[i]
-            loss_s += st.o_m[i] / cbrt_pos(st.o_m[i] / st.o_n[i])
-            loss_d += st.o_m[i] * cbrt_pos(st.o_m[i] / st.o_n[i])
+            loss_s += st.o_m[i] / d
+            loss_d += st.o_m[i] * d
         bed_m[i] += st.ret_m[i]
         bed_n[i] += st.ret_n[i]
         circ += st.ret_m[i]

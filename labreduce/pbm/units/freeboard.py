@@ -88,7 +88,8 @@ def entrain(p, bed_m, bed_n, rfrac, Mb, dts, loop_qs, s_m, s_n, ne):
         bed_m[i] -= s_m[i]
         bed_n[i] -= s_n[i]
         if s_m[i] > 0.0:
+            d = cbrt_pos(s_m[i] / s_n[i])
             e_tot += s_m[i]
-            e_s += s_m[i] / cbrt_pos(s_m[i] / s_n[i])
-            e_d += s_m[i] * cbrt_pos(s_m[i] / s_n[i])
+            e_s += s_m[i] / d
+            e_d += s_m[i] * d
     return e_tot, e_s, e_d, nclip
