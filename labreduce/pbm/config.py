@@ -55,7 +55,7 @@ TOP_KEYS = {"name", "description", "kernel_set", "simulation", "material", "gas"
             "makeup", "units", "schedule", "model"}
 
 #: physical bounds of the numbers a flowsheet gives (SI); outside them a value is refused naming the field
-BOUNDS = {"material.rho_p": (100.0, 25000.0), "material.breakability": (1e-6, 1e6), "gas.T_K": (50.0, 3000.0),
+BOUNDS = {"material.rho_p": (100.0, 25000.0), "material.breakability": (1e-9, 1e12), "gas.T_K": (50.0, 3000.0),
           "gas.P_Pa": (1e3, 1e8), "gas.rho": (1e-3, 1e3), "gas.mu": (1e-7, 1e-2), "initial_psd.mass_kg": (0.0, 1e6),
           "simulation.dt_s": (1e-3, 86400.0), "simulation.t_days": (0.0, 1e4), "simulation.n_classes": (2, 100000),
           "simulation.d_max_um": (1.0, 1e5), "simulation.save_dt_s": (1e-3, 1e8), "simulation.d_min_um": (1e-3, 1e4),
