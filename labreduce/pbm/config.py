@@ -9,7 +9,11 @@ Layout (all SI unless the key says otherwise; see ``labreduce/pbm/data/cfb_defau
     name = "my-cfb"
     kernel_set = "table6-4"            # or "table6-2"
     [simulation]  scheme, dt_s, t_days, save_dt_s, n_classes, d_max_um, edges_um, psd_times_days,
-                  subtract_intercepts, hydrodynamics ("step" | "segment"), u_mf_m_s, substep_limit
+                  subtract_intercepts, hydrodynamics ("step" | "segment"), u_mf_m_s, substep_limit,
+                  grid ("uniform" | "geometric"), d_min_um (first edge of the geometric grid),
+                  numerics ("converged" | "thesis": labreduce.pbm.numerics)
+    [model]       open modelling choices (MODEL_CHOICES, docs/pbm.md): debris_beta_norm ("gamma" | "factorial"),
+                  u_mf ("recomputed" | "fixed"), u_sup ("flow" | "printed")
     [material]    rho_p, breakability
     [gas]         name, T_K, P_Pa, rho, mu
     [kernels]     overrides of AttritionKernels fields
