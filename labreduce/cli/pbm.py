@@ -14,6 +14,7 @@ from labreduce.cli.main import CommandError, emit, progress
 from labreduce.core.errors import Flag, InputError
 from labreduce.core.io import save_figure, write_csv, write_json
 from labreduce.kernels import check_validity
+from labreduce.reports import render_result_report
 from labreduce.kinds.jet.validation import history_material, validate
 from labreduce.pbm import cases
 from labreduce.pbm.grid import choose_grid
@@ -173,6 +174,9 @@ def cmd_sensitivity(args) -> int:
         write_json(out / "sensitivity.json", res.to_json())
         write_csv(out / "sensitivity.csv", res.table())
         save_figure(res.figure(), out / "sensitivity_tornado.png")
+        if args.report:
+            render_result_report(sensitivity.SensitivityReport(res), out / "sensitivity_report.pdf",
+                                 title="PBM sensitivity to the open modelling choices")
     emit(args, res.to_json(), res.report())
     return 0
 
@@ -247,6 +251,7 @@ def register(sub) -> None:
     se.add_argument("--numerics", choices=numerics.PRESETS, default="converged")
     se.add_argument("--classes", type=int, metavar="N", help="class count (default: the preset's)")
     se.add_argument("--out", metavar="DIR", help="write sensitivity.json, sensitivity.csv, sensitivity_tornado.png")
+    se.add_argument("--report", action="store_true", help="with --out: also write sensitivity_report.pdf")
     se.add_argument("--json", action="store_true")
     se.set_defaults(func=cmd_sensitivity)
     c = ps.add_parser("cases", help="list the named cases")

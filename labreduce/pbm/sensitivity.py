@@ -18,8 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from labreduce.core.result import ReductionResult
 from labreduce.pbm import cases, config, numerics
 from labreduce.pbm.model import build, run as run_model
+from labreduce.reports import Figure, Paragraph, Section, Table
 
 
 @dataclass(frozen=True)
@@ -141,6 +143,40 @@ class SensitivityResult:
         fig.suptitle(f"{self.case}: effect of each open modelling choice ({self.t_days:g} days)")
         fig.tight_layout()
         return fig
+
+
+class SensitivityReport(ReductionResult):
+    """A :class:`SensitivityResult` as a report document (``render_result_report``): the section "Open modelling
+    choices" with the table of effects, the sources and the tornado chart."""
+
+    def __init__(self, res: SensitivityResult):
+        super().__init__(kind="pbm_sensitivity", settings={"case": res.case, "numerics": res.numerics,
+                                                            "t_days": res.t_days})
+        self.res = res
+
+    def to_json(self):
+        return self.res.to_json()
+
+    def tables(self):
+        return {"sensitivity": self.res.table()}
+
+    def figures(self):
+        return {"tornado": self.res.figure()}
+
+    def report_sections(self):
+        r = self.res
+        src = pd.DataFrame([{"choice": a["name"], "option": a["option"], "default": str(a["default"]),
+                             "alternative": str(a["alternative"]), "source": a["source"]} for a in r.rows])
+        eff = pd.DataFrame([{"choice": a["name"], **{k: a["change_pct"][k] for k in OUTCOMES}} for a in r.rows])
+        return [Section("Open modelling choices", [
+            Paragraph(f"{r.case}, {r.t_days:g} days, {r.numerics} numerics: one run per alternative, every other "
+                      "choice at its default. Changes are relative to the baseline run, in %."),
+            Table("The choices and their sources", src),
+            Table("Effect of each alternative [%]", eff),
+            Figure("Tornado chart of the effects", self.figures()["tornado"])])]
+
+    def report(self):
+        return self.res.report()
 
 
 def _pct(x, w: int = 8) -> str:
