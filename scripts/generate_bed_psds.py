@@ -20,7 +20,10 @@ from pathlib import Path
 import numpy as np
 from scipy import optimize, stats
 
-from labreduce.kinds.jet.validation import d_saut_um, validate
+# The final PSD is by design the PBM's own prediction (SYNTHETIC, see above): this generator needs the PBM and is
+# exempt by name in tests/test_scripts_independent.py. The initial PSD's truth (its Sauter diameter) is computed
+# here, not by labreduce.
+from labreduce.kinds.jet.validation import validate
 from labreduce.pbm import cases
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,6 +43,13 @@ def lognormal_fractions(edges_um, median, sigma_g):
     c = stats.norm.cdf((np.log(e) - math.log(median)) / math.log(sigma_g))
     c[0] = 0.0
     return np.diff(c)
+
+
+def d_saut_um(edges_um, x) -> float:
+    """Sauter diameter 1 / Σ (x_i / d_i) [µm] at the arithmetic class midpoints."""
+    e = np.asarray(edges_um, float)
+    x = np.asarray(x, float) / np.sum(x)
+    return float(1.0 / (x / (0.5 * (e[1:] + e[:-1]))).sum())
 
 
 def initial_psd(edges_um):

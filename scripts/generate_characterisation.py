@@ -3,7 +3,7 @@
 
 - indentation/F-CLC/*.csv|*.txt: 12 Berkovich indents at 25 mN whose per-indent E and H have exactly the mean and CV
   of Table 2-5 (E = 192.5 GPa, CV 3 %; H = 5.2 GPa, CV 9 %), made by running the Oliver-Pharr relations forward
-  (:func:`labreduce.kinds.indentation.reduction.forward_indent`), sampled at 10 Hz at 5 mN/s with a 5 s hold, with
+  (:func:`forward_indent` below, written from the thesis and Oliver and Pharr 1992, not imported from labreduce), sampled at 10 Hz at 5 mN/s with a 5 s hold, with
   depth noise 0.3 nm and load noise 5 µN; plus two 75 mN and one 150 mN indents whose unloading starts with a
   negative slope (depth still growing while the load falls), as the thesis saw at 75 and 150 mN. Half of the
   files are CSV (Depth (nm), Load (mN), Time (s)), half tab-separated TXT (Displacement [um], Force [uN], Time [s]).
@@ -20,6 +20,7 @@ Usage: python scripts/generate_characterisation.py [OUT_DIR]   (default raw_data
 """
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -28,7 +29,6 @@ import openpyxl
 import pandas as pd
 
 from labreduce.core.io import atomic_path, write_text
-from labreduce.kinds.indentation.reduction import forward_indent
 
 SEED = 20190701
 RATE_N_S = 5e-3  # 5 mN/s loading and unloading (thesis Section 2.3.4.4)
@@ -37,6 +37,22 @@ HOLD_S = 5.0
 CREEP_M = 3e-9  # depth creep during the hold at peak
 NOISE_H_M = 0.3e-9
 NOISE_F_N = 5e-6
+# Oliver and Pharr (1992) constants of a Berkovich diamond; the sample Poisson ratio is the reduction's default
+K_BERKOVICH, EPSILON_BERKOVICH, E_DIAMOND_PA, NU_DIAMOND, NU_SAMPLE = 24.5, 0.75, 1141e9, 0.07, 0.25
+
+
+def forward_indent(E: float, H: float, F_max: float, m: float = 1.4) -> dict:
+    """The Oliver-Pharr relations run forward (Eqs 2-2 to 2-4): A = F_max/H, h_c = √(A/k), 1/E_r = (1 − ν²)/E +
+    (1 − ν_i²)/E_i, S = 2 E_r √A/√π, h_max = h_c + ε F_max/S, and the unloading law F = α (h − h_f)^m through
+    (h_max, F_max) with slope S: h_f = h_max − m F_max/S, α = F_max/(h_max − h_f)^m (SI). The generator's own copy,
+    so the truth does not come from the reduction under test (issue 22)."""
+    A = F_max / H
+    h_c = math.sqrt(A / K_BERKOVICH)
+    E_r = 1.0 / ((1.0 - NU_SAMPLE ** 2) / E + (1.0 - NU_DIAMOND ** 2) / E_DIAMOND_PA)
+    S = 2.0 * 1.0 * E_r * math.sqrt(A) / math.sqrt(math.pi)
+    h_max = h_c + EPSILON_BERKOVICH * F_max / S
+    h_f = h_max - m * F_max / S
+    return {"S": S, "h_max": h_max, "h_f": h_f, "alpha": F_max / (h_max - h_f) ** m}
 
 
 def standardised(rng, n: int) -> np.ndarray:

@@ -20,10 +20,39 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.io import write_csv
-from labreduce.kinds.cyclone.reduction import TABLE_6_4_GEOMETRY, gas_density
-from labreduce.physics.breakage import cutoff_sieve, representative_size
-from labreduce.physics.cyclone import THESIS_EXPONENTS, lumped_group
-from labreduce.readers.workbook import write_workbook
+from labreduce.readers.workbook import write_workbook  # the file writer only: no truth comes from labreduce
+
+# The truth is computed by the short functions below, written from the thesis and not imported from labreduce's
+# reductions or physics, so a bug in the code under test cannot cancel out in the round trip (issue 22).
+
+#: the Stairmand cyclone of Table 6-4 [m]
+TABLE_6_4_GEOMETRY = {"a_cyc_m": 0.02, "b_cyc_m": 0.01, "d_cyc_m": 0.04, "d_rec_m": 0.01, "d_VF_m": 0.02,
+                      "h_body_m": 0.08, "h_VF_m": 0.03, "h_tot_m": 0.16, "L_inlet_m": 0.35}
+#: the experimental power indices of Table 4-2 (u, μ, d_p)
+THESIS_EXPONENTS = {"u": 2.75, "mu": -0.21, "d": -0.87}
+#: cut-off sieve of each feed cut's lower size [µm] (Table 3-1: two DIN sieves below the cut)
+CUTOFF_UM = {355: 300.0, 300: 250.0, 250: 212.0, 212: 180.0, 180: 150.0}
+
+
+def gas_density(T_K, P_Pa):
+    """Ideal-gas density of air, ρ = P M/(R T) [kg/m³], M = 0.0289647 kg/mol, R = 8.314462618 J/(mol K)."""
+    return np.asarray(P_Pa, float) * 0.0289647 / (8.314462618 * np.asarray(T_K, float))
+
+
+def representative_size(lo_um, hi_um):
+    """Arithmetic mean of a sieve cut [µm]."""
+    return 0.5 * (float(lo_um) + float(hi_um))
+
+
+def cutoff_sieve(lo_um):
+    """Cut-off sieve of a feed cut [µm] (Table 3-1)."""
+    return CUTOFF_UM[lo_um]
+
+
+def lumped_group(u, d_p, mu, breakability):
+    """X = αH/K_c² u³/(d_p μ^0.2) [m²/(kg s)] (Eq 4-3, Fig 4-13; SI, d_p in m)."""
+    return breakability * np.asarray(u, float) ** 3 / (np.asarray(d_p, float) * np.asarray(mu, float) ** 0.2)
+
 
 TABLE_4_1 = {
     "velocity_loading": {"cut": (355, 400), "u": (12, 16, 20, 24), "mu": (0.1, 0.3, 0.6, 1.0)},
@@ -106,7 +135,7 @@ def synthetic_campaign(seed: int = 4, model: str = "line", n_passes: int = 20, m
     nbar = (n_passes + 1) / 2
     for book, lo, hi, u, mu in tests:
         tid = f"F-{lo}-{hi}-u{u:g}-mu{mu:g}"
-        d = float(representative_size(lo, hi, "arithmetic")) * 1e-6
+        d = float(representative_size(lo, hi)) * 1e-6
         T_C = float(np.round(rng.uniform(18.5, 22.5), 1)) if noise else 20.0
         rho = float(gas_density(T_C + 273.15, 101325.0))
         Q = u * a * b

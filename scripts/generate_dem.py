@@ -26,7 +26,14 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from labreduce.physics.cyclone import inlet_pipe_particle_velocity  # noqa: E402
+
+def inlet_pipe_particle_velocity(u_gas, d_p_um, L, L_max=1.0):
+    """v_p = u A_p (L/L_max)/(B_p + L/L_max), A_p = 1.134 d^−0.136, B_p = 1.186e-4 d^1.181 (d in µm; Eqs 4-59 to
+    4-61), written here from the thesis so the truth does not come from labreduce's physics (issue 22)."""
+    lam = float(L) / L_max
+    d = float(d_p_um)
+    return float(u_gas) * (1.134 * d ** -0.136) * lam / (1.186e-4 * d ** 1.181 + lam)
+
 
 SEED = 12
 RHO_P = 3300.0  # Table 4-3

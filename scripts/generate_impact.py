@@ -17,9 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.readers.workbook import write_workbook
-from labreduce.physics.breakage import cutoff_sieve, representative_size
-from labreduce.physics.impact import chipping_extent
+from labreduce.readers.workbook import write_workbook  # the file writer only: no truth comes from labreduce
 
 SEED = 20190301
 MATERIALS = {"F-CLC": 3300.0, "E-CLC": 3000.0}
@@ -36,6 +34,26 @@ ANGLE_V = [8, 14, 20]
 SIT_P = [0.5, 1.0, 2.0, 3.0, 4.0]
 BALANCE_SD_G = 5e-5  # weighing repeatability of a 0.1 mg balance
 SCATTER = 0.04  # relative run-to-run scatter of the true extent
+# cut-off sieve of each feed cut's lower size [µm], as printed in Tables 3-1 (F-CLC) and 3-2 (E-CLC)
+CUTOFF_UM = {355: 300.0, 300: 250.0, 250: 212.0, 212: 180.0, 180: 150.0, 160: 140.0, 125: 106.0}
+
+
+# The truth is computed by these short functions written from the thesis, not by labreduce's reductions, so a bug
+# in the code under test cannot cancel out in the round trip (issue 22).
+
+def representative_size(lo_um, hi_um):
+    """Geometric mean of a sieve cut [µm] (the representative size that reproduces Table 3-3)."""
+    return np.sqrt(float(lo_um) * float(hi_um))
+
+
+def cutoff_sieve(lo_um):
+    """Cut-off sieve of a feed cut: the thesis's tables (two DIN sieves below the cut's lower size, Section 3.3)."""
+    return CUTOFF_UM[lo_um]
+
+
+def chipping_extent(slope, b_sp, rho_p, d_p, v_p, theta):
+    """R = αH/K_c² ρ_p d_p v_p² sin θ − b_sp, zero below the transition velocity (Eqs 3-13, 3-14, 4-45)."""
+    return max(slope * (rho_p * d_p * v_p ** 2 * np.sin(theta)) - b_sp, 0.0)
 
 
 def sit_calibration(cuts, rho):

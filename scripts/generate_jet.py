@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from labreduce.physics.jet import jet_attrition_rate, jet_transition_velocity
 
 SEED = 5
 ALPHA = 2.69e-5  # m2/J, F-CLC washed (Table 3-3)
@@ -55,9 +54,17 @@ SCHEDULE = [
 FILTER_CHANGES_DAY = (40,)  # the sleeve is replaced after the morning weighing of these days
 
 
+# The truth is computed here from the thesis's equations, not by labreduce's physics (issue 22), so a bug in the
+# code under test cannot cancel out in the round trip.
+
 def jet_rate(u_jet: float, d_or_m: float) -> float:
-    """Ṙ_jet of the kernel with its intercept (Eq 5-25 with b_jet), s⁻¹."""
-    return jet_attrition_rate(ALPHA, C_JET, RHO_P, u_jet, d_or_m, X_EXP, Y_EXP, b_jet=B_JET)
+    """Ṙ_jet = αH/K_c² c_jet ρ_p u_jet^x d_or^y − b_jet [s⁻¹] (Eq 5-25 with its intercept; one orifice)."""
+    return float(ALPHA * C_JET * RHO_P * u_jet ** X_EXP * d_or_m ** Y_EXP - B_JET)
+
+
+def jet_transition_velocity(d_or_m: float) -> float:
+    """u_jet,0 = (b_jet / (c_jet αH/K_c² ρ_p d_or^y))^(1/x) [m s⁻¹], where the line of Eq 5-25 crosses zero."""
+    return float((B_JET / (C_JET * (ALPHA * RHO_P * d_or_m ** Y_EXP))) ** (1.0 / X_EXP))
 
 
 def steady_rate(phase: str, u: float, d_mm) -> float:
@@ -142,7 +149,7 @@ def simulate(seed: int = SEED):
     truth = {"R_bb_per_s": R_BB, "c_jet": C_JET, "b_jet_per_s": B_JET, "x": X_EXP, "y": Y_EXP,
              "alpha_H_Kc2": ALPHA, "rho_p": RHO_P, "segments": truth_segments,
              "R_jet": {(u, dmm): jet_rate(u, dmm * 1e-3) for ph, u, dmm, _ in SCHEDULE if ph == "jet"},
-             "u_jet0_5mm": jet_transition_velocity(ALPHA, C_JET, B_JET, RHO_P, 0.005, X_EXP, Y_EXP)}
+             "u_jet0_5mm": jet_transition_velocity(0.005)}
     return df, truth
 
 

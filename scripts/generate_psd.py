@@ -15,13 +15,25 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.special import betainc
 
 from labreduce.core.io import write_text
-from labreduce.psd.debris import THESIS_BETAS, debris_psd_fractions
 
 SEED = 20190603
 NOISE = 0.02
 EDGES_UM = np.geomspace(0.01, 3500.0, 101)  # Mastersizer 3000 result classes
+THESIS_BETAS = {"e_a1": 1.64, "e_b1": 49.83, "e_a2": 3.07, "e_b2": 4.78, "d_max_um": 80.0}  # Table 6-1
+
+
+def debris_fractions(edges_um, beta: float, p=THESIS_BETAS) -> np.ndarray:
+    """Class mass fractions of x = β x_beta1 + (1 − β) x_beta2 (Eqs 6-60, 6-61), each beta the density of
+    Beta(e_a + 1, e_b + 1) in d/d_max, so its CDF is the regularised incomplete beta function; renormalised over
+    the classes. Written here from the thesis, not imported from labreduce.psd (issue 22)."""
+    z = np.clip(np.minimum(np.asarray(edges_um, float), p["d_max_um"]) / p["d_max_um"], 0.0, 1.0)
+    F = beta * betainc(p["e_a1"] + 1.0, p["e_b1"] + 1.0, z) + (1.0 - beta) * betainc(p["e_a2"] + 1.0,
+                                                                                    p["e_b2"] + 1.0, z)
+    f = np.maximum(np.diff(F), 0.0)
+    return f / f.sum()
 
 
 def size_classes_text(edges, fractions) -> str:
@@ -38,7 +50,7 @@ def noisy(fractions, rng):
 def main(out: Path) -> None:
     rng = np.random.default_rng(SEED)
     for name, beta in (("debris_filter_fines_55ms.txt", 0.92), ("debris_cyclone_catchpot.txt", 0.3)):
-        f = debris_psd_fractions(EDGES_UM, {**THESIS_BETAS, "beta": beta}, below_first="renormalise")
+        f = debris_fractions(EDGES_UM, beta)
         write_text(out / name, size_classes_text(EDGES_UM, noisy(f, rng)))
 
 
