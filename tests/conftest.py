@@ -10,6 +10,19 @@ import pytest
 matplotlib.use("Agg")
 os.environ.setdefault("LABREDUCE_NO_PROGRESS", "1")
 
+# hypothesis: derandomised under CI (the same examples every run, so a failure reproduces and a pass is not luck of
+# the draw); locally the default random search keeps looking for new counterexamples. Loaded before the test
+# modules, so their @settings(...) inherit it (issue 22).
+try:
+    from hypothesis import settings as _hypothesis_settings
+except ImportError:  # hypothesis is a dev extra; the suite without it skips nothing here
+    _hypothesis_settings = None
+if _hypothesis_settings is not None:
+    _hypothesis_settings.register_profile("ci", derandomize=True, print_blob=True)
+    _hypothesis_settings.register_profile("dev")
+    _hypothesis_settings.load_profile("ci" if os.environ.get("CI", "").lower() == "true" else
+                                      os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 SHARED_DATA = SHARED / "data"

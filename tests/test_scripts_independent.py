@@ -79,3 +79,4 @@ def test_the_check_sees_a_forbidden_import(tmp_path):
     assert sorted(forbidden_imports(p)) == ["labreduce.kernels", "labreduce.physics.impact",
                                             "labreduce.psd.debris.debris_psd_fractions",
                                             "labreduce.readers.workbook.read_workbook"]
+
