@@ -15,6 +15,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from conftest import RAW, ROOT
 
 
@@ -34,6 +36,7 @@ def _snapshot(root):
     return out
 
 
+@pytest.mark.regression
 def test_full_run_does_not_touch_raw_data(tmp_path):
     before = _snapshot(RAW)
     assert len(before) > 20, "raw_data looks empty"

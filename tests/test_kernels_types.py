@@ -40,7 +40,9 @@ def test_thesis_kernels_evaluate_through_their_type():
     ks = K.thesis_kernels()
     for k in ks:
         assert k.kind is TYPES[k.type]
-    assert K.evaluate(ks["jet"], u_jet=55.0, d_or=0.005) == pytest.approx(1.7095573e-08, rel=1e-7)
+    # Eq 5-25 with Table 6-4 (αH/K_c² c_jet ρ_p u² d_or^1.7 − b_jet), written out: not the program's own output
+    assert K.evaluate(ks["jet"], u_jet=55.0, d_or=0.005) == pytest.approx(
+        2.69e-5 * 5.53e-7 * 3300.0 * 55.0 ** 2 * 0.005 ** 1.7 - 1.10e-9, rel=1e-12)
     assert K.threshold(ks["cyclone"], d_p=300e-6, mu=0.5) > 0
     with pytest.raises(InputError):
         K.threshold(ks["bubbling_bed"], u_sup=0.2)

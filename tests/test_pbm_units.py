@@ -21,6 +21,7 @@ reference = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(reference)
 
 
+@pytest.mark.regression  # golden arrays from the program itself (commit 648b334), not an independent oracle
 @pytest.mark.parametrize("key", sorted(reference.RUNS))
 def test_bit_identical_to_the_code_before_the_split(key):
     """Every saved array equals the pre-split reference (commit 648b334) exactly: np.array_equal, no tolerance."""
