@@ -68,7 +68,7 @@ TARGETED = [
      "math.exp(-9.0 - 0.0153", ["tests/test_oracle_pbm_circulation.py"]),
     ("bed expansion 1.06 -> 1.6", "labreduce/physics/entrainment.py", "((1.06 * u_mf + 1.0) / (1.06 * u_mf))",
      "((1.6 * u_mf + 1.0) / (1.06 * u_mf))", ["tests/test_oracle_pbm_circulation.py"]),
-    ("regional chipping factor 2 -> 1 (Eq 4-47)", "labreduce/kinds/dem/reduction.py",
+    ("regional chipping P-P factor 2 -> 1 (Eq 4-47, region averaging)", "labreduce/kinds/dem/reduction.py",
      "t_pp = np.nan_to_num(2.0 * R_pp * Ncp_pp * eta_pp)", "t_pp = np.nan_to_num(1.0 * R_pp * Ncp_pp * eta_pp)",
      ["tests/test_dem_extents.py"]),
 ]
@@ -118,14 +118,15 @@ def mutmut_scores(modules: list[str], max_children: int) -> int:
             continue
         with tempfile.TemporaryDirectory(prefix="mutmut-") as tmp:
             work = Path(tmp) / "repo"
-            shutil.copytree(ROOT, work, ignore=shutil.ignore_patterns(".git", "mutants", "__pycache__", "out*"))
+            shutil.copytree(ROOT, work, ignore=shutil.ignore_patterns(".git", "mutants", "__pycache__"))
             cfg = work / "setup.cfg"
+            nl = "\n    "
             cfg.write_text("[mutmut]\n"
-                           f"paths_to_mutate={mod}\n"
-                           f"tests_dir=tests/\n"
-                           f"pytest_add_cli_args_test_selection={','.join(tests)}\n"
-                           "also_copy=tests/,raw_data/,templates/,scripts/,reports/,benchmarks/\n")
-            env = {**os.environ, "PYTHONPATH": str(work)}
+                           "source_paths=labreduce\n"
+                           f"only_mutate={mod}\n"
+                           f"pytest_add_cli_args_test_selection={nl}{nl.join(tests)}\n"
+                           f"also_copy={nl}raw_data/{nl}templates/{nl}scripts/{nl}reports/{nl}benchmarks/\n")
+            env = {**os.environ, "PYTHONPATH": str(work / "mutants")}  # the mutated copy, not the original
             subprocess.run(["mutmut", "run", "--max-children", str(max_children)], cwd=work, env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             out = subprocess.run(["mutmut", "results", "--all", "true"], cwd=work, env=env, capture_output=True,

@@ -103,15 +103,16 @@ def collision_efficiency(n_above, n_col):
         return np.where(n_col > 0, np.asarray(n_above, float) / np.where(n_col > 0, n_col, 1.0), np.nan)
 
 
-def regional_chipping_extent(R_pw, Ncp_pw, eta_pw, R_pp, Ncp_pp, eta_pp):
-    """R_chip,k = R_pw N_col/p,pw η_pw + 2 R_pp N_col/p,pp η_pp (Eq 4-47).
+def chipping_terms(R_pw, Ncp_pw, eta_pw, R_pp, Ncp_pp, eta_pp):
+    """The two terms of R_chip,k = R_pw N_col/p,pw η_pw + 2 R_pp N_col/p,pp η_pp (Eq 4-47), returned as
+    (P-W term, P-P term); the regional extent is their sum (:func:`_region_row`).
 
     The 2 counts both partners of a P-P collision (one P-P event chips two particles); terms with no collision
     above threshold contribute 0.
     """
     t_pw = np.nan_to_num(R_pw * Ncp_pw * eta_pw)
     t_pp = np.nan_to_num(2.0 * R_pp * Ncp_pp * eta_pp)
-    return t_pw + t_pp
+    return t_pw, t_pp
 
 
 def wall_fraction(n_wall, n_particles):
@@ -396,12 +397,14 @@ def _collisional_terms(acc: CollisionAccumulator, T: float, feed: float, materia
     eta = collision_efficiency(acc.n_above, acc.n)
     b_sp = material["b_sp"] if settings.intercept else 0.0
     R_single = chipping_extent(v2, theta, d_mean, rho_p, material["breakability"], b_sp)
-    if settings.averaging == "region":
-        term = np.nan_to_num(R_single * Ncp * eta)  # R N_col/p η per type, Eq 4-47 without the factor 2
+    if settings.averaging == "region":  # Eq 4-47 on the regional means (the one implementation of its terms)
+        term_pw, term_pp = chipping_terms(R_single[:, PW], Ncp[:, PW], eta[:, PW], R_single[:, PP], Ncp[:, PP],
+                                          eta[:, PP])
     else:
-        term = acc.sum_Rchip / (T * feed)  # Σ_collisions R_chip / (Δt Ṅ_p,in)
+        term = acc.sum_Rchip / (T * feed)  # Σ_collisions R_chip / (Δt Ṅ_p,in), per type
+        term_pw, term_pp = term[:, PW], 2.0 * term[:, PP]  # the P-P factor 2 of Eq 4-47
     return {"v2": v2, "theta": theta, "Ncp": Ncp, "eta": eta, "R_single": R_single,
-            "term_pw": term[:, PW], "term_pp": 2.0 * term[:, PP]}
+            "term_pw": term_pw, "term_pp": term_pp}
 
 
 def _wear_inputs(ps: pd.DataFrame, cs: pd.DataFrame, contacts: bool, n_grid: int, wall_contact: str) -> dict:
