@@ -11,7 +11,8 @@ Two modes:
     Runs mutmut (a well-kept mutation tool: every operator, every line) over the physics modules, each with the
     tests that cover it, and prints the mutation score per module (killed / (killed + survived); timeouts count
     as killed, mutants mutmut could not check are listed). Hours for the full set; pass ``--modules`` to run one
-    or two. mutmut works on a copy of the tree in ``mutants/`` (run it from a worktree you do not edit meanwhile).
+    or two. Each module runs in a scratch copy of the committed tree (``git archive HEAD``), where mutmut mutates its
+own copy in ``mutants/``.
 
 The score target is >= 90 % killed in the physics modules; the survivors are listed in docs/verification.md
 as killed by a new test or equivalent (with the reason).
@@ -101,6 +102,21 @@ def targeted() -> int:
     return 1 if alive else 0
 
 
+#: prepended to the scratch copy's tests/conftest.py: mutmut runs pytest in-process from ``mutants/``, where the
+#: editable install's import finder would otherwise hand the tests the unmutated package
+_IMPORT_MUTATED = """import importlib as _importlib
+import os as _os
+import sys as _sys
+
+if _os.path.basename(_os.getcwd()) == "mutants":
+    _sys.path.insert(0, _os.getcwd())
+    _sys.meta_path[:] = [f for f in _sys.meta_path if "editable" not in repr(f).lower()]
+    for _k in [k for k in _sys.modules if k == "labreduce" or k.startswith("labreduce.")]:
+        del _sys.modules[_k]
+    _sys.path_importer_cache.clear()
+    _importlib.invalidate_caches()
+"""
+
 _RESULT = re.compile(r"^\s*(\S+):\s*(killed|survived|timeout|no tests|suspicious|skipped|segfault|"
                      r"not checked|check was interrupted by user)\s*$")
 
@@ -118,7 +134,14 @@ def mutmut_scores(modules: list[str], max_children: int) -> int:
             continue
         with tempfile.TemporaryDirectory(prefix="mutmut-") as tmp:
             work = Path(tmp) / "repo"
-            shutil.copytree(ROOT, work, ignore=shutil.ignore_patterns(".git", "mutants", "__pycache__"))
+            work.mkdir()
+            # the committed tree (HEAD), so an edit in progress or an applied --targeted mutant never leaks in
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", "HEAD"], capture_output=True, check=True)
+            subprocess.run(["tar", "-x", "-C", str(work)], input=archive.stdout, check=True)
+            conftest = work / "tests" / "conftest.py"
+            src = conftest.read_text()
+            head = "from __future__ import annotations\n"
+            conftest.write_text(src.replace(head, head + "\n" + _IMPORT_MUTATED, 1))
             cfg = work / "setup.cfg"
             nl = "\n    "
             cfg.write_text("[mutmut]\n"
