@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: module under test -> the test files that cover it (what mutmut runs for each mutant)
 MODULE_TESTS = {
-    "labreduce/physics/impact.py": ["tests/test_impact_breakage.py", "tests/test_impact_thesis_tables.py"],
+    "labreduce/physics/impact.py": ["tests/test_oracle_physics_impact.py", "tests/test_impact_thesis_tables.py"],
     "labreduce/physics/cyclone.py": ["tests/test_cyclone_physics.py"],
     "labreduce/physics/jet.py": ["tests/test_jet_physics.py", "tests/test_jet_equations.py"],
     "labreduce/physics/fluidisation.py": ["tests/test_jet_physics.py", "tests/test_oracle_pbm_bed.py"],

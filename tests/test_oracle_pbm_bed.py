@@ -75,8 +75,10 @@ def test_one_step_split_between_jet_and_bubbling_bed_weightings(exponential):
     d_sa = M0.sum() / np.sum(M0 / D0)
     r_jet = R_jet / x_jet * D0 / d_av * dt  # Eqs 6-47, 6-52
     r_bb = R_bb / (1 - x_jet) * d_sa / D0 * dt  # Eqs 6-56, 6-59
-    g = np.exp if exponential else (lambda r: 1.0 - r)
-    g_jet, g_bb = g(-r_jet) if exponential else g(r_jet), g(-r_bb) if exponential else g(r_bb)
+    def g(r):  # mass fraction left: e^−r (fast scheme), 1 − r (thesis scheme, Eq 6-8)
+        return np.exp(-r) if exponential else 1.0 - r
+
+    g_jet, g_bb = g(r_jet), g(r_bb)
     expect = M0 * (x_jet * g_jet + (1 - x_jet) * g_bb)
     np.testing.assert_allclose(m[MOTHERS], expect, rtol=1e-13)
     assert de_jet == pytest.approx(np.sum(M0 * x_jet * (1 - g_jet)), rel=1e-12)
