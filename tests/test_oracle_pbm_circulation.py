@@ -92,7 +92,7 @@ def eta_v(d, d_star, D):
 def test_grade_efficiency_anchor_points_and_symmetry():
     """The method's defining points: η(d*) = ½ (d* is the cut size), η(d*/D) = 0, η(D d*) = 1, and the curve is
     point-symmetric in ln d about d*: η(d* x) + η(d*/x) = 1. A squared efficiency gives η(d*) = ¼."""
-    d_star, D = 3.2 * UM, 3.0
+    d_star, D = 3.2 * UM, 2.5
     assert float(separation.grade_efficiency(d_star, d_star, D)) == pytest.approx(0.5, abs=1e-12)
     assert float(separation.grade_efficiency(d_star / D * 0.999, d_star, D)) == 0.0
     assert float(separation.grade_efficiency(d_star * D * 1.001, d_star, D)) == 1.0
@@ -101,6 +101,11 @@ def test_grade_efficiency_anchor_points_and_symmetry():
     np.testing.assert_allclose(s, 1.0, atol=1e-12)
     d = np.geomspace(0.2, 20, 40) * UM
     np.testing.assert_allclose(separation.grade_efficiency(d, d_star, D), [eta_v(v, d_star, D) for v in d],
+                               atol=1e-12)
+    # D = 3 is the method's value for ordinary cyclones (the default)
+    np.testing.assert_allclose(separation.grade_efficiency(d, d_star), [eta_v(v, d_star, 3.0) for v in d],
+                               atol=1e-12)
+    np.testing.assert_allclose(separation.grade_efficiency(d, d_star, 5.0), [eta_v(v, d_star, 5.0) for v in d],
                                atol=1e-12)
 
 
