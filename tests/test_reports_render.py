@@ -74,13 +74,18 @@ def test_no_page_is_blank_and_a_blank_page_is_detected(rendered, tmp_path):
     assert blank_pages(tmp_path / "blank.pdf") == [1]
 
 
-def test_figures_have_axis_labels_with_units_readable_in_the_pdf(rendered):
-    res, _, text = rendered
+def test_figures_have_axis_labels_with_units_and_are_drawn_once_as_the_png(rendered):
+    res, pdf, text = rendered
+    from pypdf import PdfReader
+
+    from labreduce.core.io import figure_png, png_size
+
     for name, fig in res.figures().items():
         assert figure_problems(fig) == [], name
-        for ax in fig.axes:
-            for label in (ax.get_xlabel(), ax.get_ylabel()):
-                assert flat(label) in flat(text), label  # figure text is PDF text, not outlines
+        w, h = png_size(figure_png(fig))
+        # the page shows the figure's own pixels (the PNG written beside the report), not a second drawing
+        images = [im for page in PdfReader(str(pdf)).pages for im in page.images]
+        assert any(im.image.size == (w, h) for im in images), name
         plt.close(fig)
     assert "names no unit" not in text and "has no label" not in text
 
@@ -132,9 +137,12 @@ def test_title_page_names_campaign_materials_dates_version_and_every_raw_file_ha
     from labreduce import __version__
 
     assert f"labreduce version {__version__}" in first
+    assert "2 file(s), listed with their SHA-256 in Table A1 of the appendix" in flat(first) or \
+        flat("2 file(s), listed with their SHA-256 in Table A1 of the appendix") in flat(first)
+    appendix = flat(text[text.rindex("Appendix"):])
     for f in files:
-        # path relative to the campaign's parent: the same text on every machine
-        assert f"{sha256(f)}  {camp.name}/demo/{f.name}" in first
+        # path relative to the campaign's parent: the same text on every machine; hashes in the appendix table
+        assert flat(f"{camp.name}/demo/{f.name}") in appendix and sha256(f) in appendix
 
 
 def test_methods_frame_lists_equations_with_thesis_numbers_and_every_setting(rendered):

@@ -19,7 +19,8 @@ from labreduce.core.format import fmt_interval, fmt_number, fmt_value
 from labreduce.core.io import atomic_path
 from labreduce.core.units import HEADER_UNITS
 from labreduce.reports import (Paragraph, Section, Table, format_date_range, new_pdf, render_kind_report,
-                               render_sections, result_date_range, result_materials, title_page)
+                               render_appendix, render_sections, result_date_range, result_materials,
+                               title_page)
 from labreduce.reports.templates import fill, load_template, logo_path
 
 ID_COLUMNS = ("experiment", "kind", "sample", "material", "run", "id", "name")
@@ -227,6 +228,7 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     else:
         sections.append(Section(t["title"], [Paragraph(t["none"])]))
     render_sections(pdf, sections)
+    render_appendix(pdf)
     with atomic_path(dest, suffix=".pdf") as tmp:
         pdf.output(str(tmp))
     return Path(dest)

@@ -26,6 +26,9 @@ class Table:
     caption: str
     df: pd.DataFrame
     col_widths: list[float] | None = None
+    # "auto": a table longer than reports.tables.APPENDIX_ROWS rows moves to the appendix; "body" keeps it in
+    # place; "appendix" always moves it
+    placement: str = "auto"
 
 
 @dataclass

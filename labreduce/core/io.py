@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import json
 import os
 import re
@@ -121,14 +122,38 @@ def write_csv(dest: str | Path, df) -> Path:
     return Path(dest)
 
 
+FIGURE_DPI = 150
+
+
+def figure_png(fig, dpi: int = FIGURE_DPI) -> bytes:
+    """The figure drawn once as PNG bytes (fixed metadata, ``bbox_inches="tight"``), kept on the figure: the PNG
+    file of ``labreduce run`` and the PDF report show the same pixels, and a figure is never drawn twice."""
+    cached = getattr(fig, "_labreduce_png", None)
+    if cached is not None and cached[0] == dpi:
+        return cached[1]
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None}, dpi=dpi, bbox_inches="tight")
+    data = buf.getvalue()
+    fig._labreduce_png = (dpi, data)
+    return data
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    """Width and height in pixels of PNG bytes (the IHDR chunk)."""
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
 def save_figure(fig, dest: str | Path) -> Path:
-    """Save a matplotlib figure atomically with fixed metadata (reruns give identical bytes)."""
+    """Save a matplotlib figure atomically with fixed metadata (reruns give identical bytes); PNG through
+    :func:`figure_png`, so a figure also shown in a report is drawn once."""
     dest = Path(dest)
     fmt = dest.suffix.lstrip(".") or "png"
-    meta = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+    if fmt == "png":
+        return write_bytes(dest, figure_png(fig))
+    meta = {"pdf": {"Creator": None, "Producer": None, "CreationDate": None},
             "svg": {"Date": None, "Creator": None}}.get(fmt, {})
     with atomic_path(dest) as tmp:
-        fig.savefig(tmp, format=fmt, metadata=meta, dpi=150, bbox_inches="tight")
+        fig.savefig(tmp, format=fmt, metadata=meta, dpi=FIGURE_DPI, bbox_inches="tight")
     return dest
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.category import StrCategoryConverter
+from matplotlib.text import Text
 
 from labreduce.core.format import fmt_number
 from labreduce.core.units import ureg
@@ -96,6 +97,29 @@ def figure_problems(fig) -> list[str]:
             elif not any(label_has_unit(lab) for lab in labels):
                 problems.append(f"{name}: {which} axis label {labels[0]!r} names no unit ([unit] or [-])")
     return problems
+
+
+MIN_FIGURE_PT = 7.0
+
+
+def figure_texts(fig):
+    """Every visible, non-empty text of a figure (titles, labels, tick labels, legends, annotations)."""
+    out = []
+    for t in fig.findobj(Text):
+        if t.get_visible() and t.get_text().strip() and (t.axes is None or t.axes.get_visible()):
+            out.append(t)
+    return out
+
+
+def figure_text_problems(fig, scale: float = 1.0, min_pt: float = MIN_FIGURE_PT) -> list[str]:
+    """Texts of a figure smaller than ``min_pt`` as printed (font size x ``scale``, the ratio of the printed to
+    the drawn width); one message per distinct size."""
+    small: dict[float, str] = {}
+    for t in figure_texts(fig):
+        pt = float(t.get_fontsize()) * scale
+        if pt < min_pt - 1e-6:
+            small.setdefault(round(pt, 1), t.get_text()[:30])
+    return [f"text {txt!r} printed at {pt:g} pt (minimum {min_pt:g} pt)" for pt, txt in sorted(small.items())]
 
 
 def pdf_text(path: str | Path) -> str:

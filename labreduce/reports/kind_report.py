@@ -25,7 +25,7 @@ from labreduce import __version__
 from labreduce.core.document import Equation, Paragraph, Section, Table
 from labreduce.core.format import fmt_value
 from labreduce.core.io import atomic_path
-from labreduce.reports.render import new_pdf, render_sections, title_page
+from labreduce.reports.render import new_pdf, render_appendix, render_sections, title_page
 from labreduce.reports.templates import fill, load_template, logo_path
 
 
@@ -39,7 +39,7 @@ def flags_section(flags, template: dict | None = None, figure_problems=()) -> Se
         return Section(t["title"], [Paragraph(t["none"])], new_page=True)
     df = pd.DataFrame(rows)
     return Section(t["title"], [Paragraph(fill(t["intro"], n_flags=len(rows))),
-                                Table(t["caption"], df)], new_page=True)
+                                Table(t["caption"], df, placement="body")], new_page=True)
 
 
 def _equations(sections) -> list[Equation]:
@@ -271,6 +271,7 @@ def render_kind_report(kind, result, dest: Path, *, campaign: Path | None = None
     if problems is not None:
         problems.extend(pdf.figure_problems)
     render_sections(pdf, ordered[i + 1:])
+    render_appendix(pdf)
     with atomic_path(dest, suffix=".pdf") as tmp:
         pdf.output(str(tmp))
     return Path(dest)
