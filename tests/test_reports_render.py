@@ -254,7 +254,7 @@ def test_campaign_summary_tables_kernels_and_flags(tmp_path, campaign):
 
         assert flat(f"alpha_H_Kc2 = {fmt_number(p['value'])} ± {fmt_number(p['stderr'])}") in kern
         v = k["validity"]["X"]
-        assert flat(f"X: {fmt_number(v['min'])} to {fmt_number(v['max'])} J/m^2") in kern
+        assert flat(f"X: {fmt_number(v['min'])} to {fmt_number(v['max'])} J/m²") in kern  # one unit notation
     fl = flat(text[text.index("Flags across the campaign"):])
     for _, r in results:
         for f in r.flags:
@@ -301,15 +301,15 @@ def test_statistics_table_is_long_form_across_wide_and_long_summary_rows():
     assert list(df.columns) == ["experiment", "material", "condition", "n", "quantity", "value", "unit",
                                 "95 % interval"]
     long = df[df["experiment"] == "demo"].iloc[0]
-    assert long["quantity"] == "αH/K_c²" and long["unit"] == "m^2/J"
+    assert long["quantity"] == "αH/K_c²" and long["unit"] == "m²/J"  # pint's pretty format
     lo, hi = base.fit["slope_ci95"]
     from labreduce.reports import fmt_interval
 
     assert long["95 % interval"] == fmt_interval(lo, hi)
     w = df[df["experiment"] == "wide"].set_index("quantity")
-    assert set(w.index) == {"E", "porosity", "envelope_density"}  # None fields are left out
-    assert w.loc["E", "unit"] == "GPa" and w.loc["envelope_density", "unit"] == "kg/m^3"
-    assert w.loc["porosity", "unit"] is None and w.loc["E", "condition"] == "S1" and w.loc["E", "n"] == 3
+    assert set(w.index) == {"E", "porosity", "envelope density"}  # None fields are left out; labels, not keys
+    assert w.loc["E", "unit"] == "GPa" and w.loc["envelope density", "unit"] == "kg/m³"
+    assert w.loc["porosity", "unit"] == "-" and w.loc["E", "condition"] == "S1" and w.loc["E", "n"] == 3
 
 
 def test_render_result_report_for_results_that_are_not_experiment_kinds(tmp_path):

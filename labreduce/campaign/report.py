@@ -15,9 +15,8 @@ import pandas as pd
 
 from labreduce import __version__
 from labreduce.campaign.kernels import kernels_from_results
-from labreduce.core.format import fmt_interval, fmt_number, fmt_value
+from labreduce.core.format import fmt_interval, fmt_number, fmt_value, format_unit, label, split_unit_suffix
 from labreduce.core.io import atomic_path
-from labreduce.core.units import HEADER_UNITS
 from labreduce.reports import (Paragraph, Section, Table, format_date_range, new_pdf, render_kind_report,
                                render_appendix, render_sections, result_date_range, result_materials,
                                title_page)
@@ -33,11 +32,7 @@ _ROW_IDS = ("experiment", "kind", "material", "condition", "sample", "run", "id"
 
 def _split_unit(key: str) -> tuple[str, str]:
     """``"envelope_density_kg_m3"`` -> ``("envelope_density", "kg/m^3")`` by the header-suffix convention."""
-    parts = str(key).split("_")
-    for n in (2, 1):
-        if len(parts) > n and "_".join(parts[-n:]) in HEADER_UNITS:
-            return "_".join(parts[:-n]), HEADER_UNITS["_".join(parts[-n:])]
-    return str(key), ""
+    return split_unit_suffix(key)
 
 
 def _is_missing(v) -> bool:
@@ -67,14 +62,15 @@ def statistics_frame(results) -> pd.DataFrame:
             if "quantity" in r:
                 lo, hi = r.get("ci95_lo"), r.get("ci95_hi")
                 ci = fmt_interval(lo, hi) if not (_is_missing(lo) or _is_missing(hi)) else None
-                rows.append({**base, "quantity": r["quantity"], "value": r.get("value"),
-                             "unit": r.get("unit") or None, "95 % interval": ci})
+                rows.append({**base, "quantity": label(r["quantity"]), "value": r.get("value"),
+                             "unit": format_unit(r.get("unit")), "95 % interval": ci})
                 continue
             for k, v in r.items():
                 if k in _ROW_IDS or _is_missing(v):
                     continue
                 q, unit = _split_unit(k)
-                rows.append({**base, "quantity": q, "value": v, "unit": unit or None, "95 % interval": None})
+                rows.append({**base, "quantity": label(q), "value": v, "unit": format_unit(unit),
+                             "95 % interval": None})
     if not rows:
         return pd.DataFrame(columns=STAT_COLUMNS)
     df = pd.DataFrame(rows, columns=STAT_COLUMNS, dtype=object)  # object: n stays an integer beside None
@@ -129,8 +125,8 @@ def _param_text(name: str, p, se_from_cov=None) -> str:
     ci = p.get("ci95")
     if isinstance(ci, (list, tuple)) and len(ci) == 2:
         s += f" [{fmt_number(ci[0])}, {fmt_number(ci[1])}]"
-    unit = p.get("unit")
-    if unit and unit not in ("1", "-", "dimensionless"):
+    unit = format_unit(p.get("unit"))
+    if unit != "-":
         s += f" {unit}"
     return s
 
@@ -141,7 +137,7 @@ def _validity_text(v) -> str:
     parts = []
     for q, r in v.items():
         if isinstance(r, dict):
-            unit = f" {r['unit']}" if r.get("unit") and r.get("unit") not in ("1", "-") else ""
+            unit = "" if format_unit(r.get("unit")) == "-" else f" {format_unit(r.get('unit'))}"
             parts.append(f"{q}: {fmt_number(r.get('min'))} to {fmt_number(r.get('max'))}{unit}")
         else:
             parts.append(f"{q}: {fmt_value(r)}")

@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
+
+from labreduce.core.units import HEADER_UNITS, ureg
 
 DEFAULT_SIG = 4
 _SUPERSCRIPT = str.maketrans("0123456789-+", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺")
@@ -92,3 +96,100 @@ def fmt_value(value, sig: int = DEFAULT_SIG) -> str:
     if value is None or isinstance(value, (numbers.Number, np.generic)):
         return fmt_number(value, sig)
     return str(value)
+
+
+# ------------------------------------------------------------------------------------------------ units, labels
+#
+# One way to print a unit (issue 19): pint's pretty format ("kg/m³", "m³/s", "µm", "1/m⁰⋅⁷/s"), dimensionless as
+# "-", exponents rounded to sensible values (a fitted exponent 0.825806 prints as 0.826, 0.6999999 as 0.7).
+# core.units parses unit text; this module only prints.
+
+_DIMENSIONLESS = {"", "-", "–", "1", "dimensionless", "[-]", "none", "si"}
+_EXPONENT_DECIMALS = 3
+
+
+def _round_exponent(e: float):
+    """An exponent as printed: an integer, a fraction with a denominator up to 10 when within 10⁻⁴ of one
+    (as a 3-decimal float), else rounded to 3 decimals."""
+    if abs(e - round(e)) < 1e-6:
+        return int(round(e))
+    f = Fraction(e).limit_denominator(10)
+    if abs(float(f) - e) < 1e-4:
+        return round(float(f), _EXPONENT_DECIMALS)
+    return round(e, _EXPONENT_DECIMALS)
+
+
+def format_unit(unit) -> str:
+    """A unit as every report prints it: pint's pretty format with µm, superscript exponents and rounded
+    non-integer exponents; dimensionless as ``"-"``.
+
+    Parameters
+    ----------
+    unit : str or pint.Unit
+        e.g. ``"kg/m^3"``, ``"um"``, ``"m^-0.7*s^-1"``, ``"kg*s^0.825806*m^-1.88709"``.
+
+    Returns
+    -------
+    str
+        ``"kg/m³"``, ``"µm"``, ``"1/m⁰⋅⁷/s"``, ``"kg·s⁰⋅⁸²⁶/m¹⋅⁸⁸⁷"``; text pint cannot read is returned as given
+        (with ``um`` written ``µm``).
+    """
+    if unit is None:
+        return "-"
+    if not isinstance(unit, str):
+        unit = str(unit)
+    text = unit.strip()
+    if text.lower() in _DIMENSIONLESS:
+        return "-"
+    if text in ("%", "percent", "pct"):
+        return "%"
+    text = text.replace("µ", "u").replace("μ", "u")
+    try:
+        u = ureg.Unit(text)
+    except Exception:  # noqa: BLE001 - "m3/s": a power written without its caret
+        try:
+            u = ureg.Unit(re.sub(r"(?<=[A-Za-z])(\d+)", r"^\1", text))
+        except Exception:  # noqa: BLE001 - anything pint cannot read is printed as written
+            return unit.strip()
+    items = {name: _round_exponent(float(e)) for name, e in u._units.items()}
+    items = {k: v for k, v in items.items() if v != 0}
+    if not items:
+        return "-"
+    expr = "*".join(f"{k}**{v}" for k, v in items.items())
+    out = format(ureg.Unit(expr), "~P")
+    return out.replace("μ", "µ") or "-"
+
+
+_ACRONYMS = {"cv": "CV", "psd": "PSD", "pbm": "PBM", "dem": "DEM", "cfd": "CFD", "edx": "EDX", "aic": "AIC",
+             "aicc": "AICc", "bic": "BIC", "rss": "RSS", "se": "SE", "ci": "CI", "ci95": "95 % CI", "sd": "SD",
+             "id": "ID", "bet": "BET", "r2": "R²", "n": "n"}
+_SYMBOLS = {"sigma_g", "d_max", "e_a", "e_b", "b_sp", "v_p0", "x_prime"}  # symbols whose suffix is no unit
+_IDENTIFIER = re.compile(r"^[a-z][a-z0-9]*(_[A-Za-z0-9]+)+$")
+
+
+def split_unit_suffix(key: str) -> tuple[str, str]:
+    """``"envelope_density_kg_m3"`` -> ``("envelope_density", "kg/m^3")`` by the sheet-header suffix convention
+    (:data:`labreduce.core.units.HEADER_UNITS`); no known suffix -> ``(key, "")``."""
+    parts = str(key).split("_")
+    for n in (2, 1):
+        if len(parts) > n and "_".join(parts[-n:]) in HEADER_UNITS:
+            return "_".join(parts[:-n]), HEADER_UNITS["_".join(parts[-n:])]
+    return str(key), ""
+
+
+def label(identifier: str) -> str:
+    """A raw identifier as a reader's label: ``envelope_density_cv`` -> ``"envelope density CV"``; text that is
+    not a snake_case identifier (``"D[4,3]"``, ``"v_p0"`` symbols with one short part) is returned as given."""
+    s = str(identifier)
+    if s in _SYMBOLS or not _IDENTIFIER.match(s) or all(len(p) <= 2 for p in s.split("_")[1:]) and len(s.split("_")[0]) <= 2:
+        return s
+    return " ".join(_ACRONYMS.get(w.lower(), w) for w in s.split("_"))
+
+
+def column_label(key: str) -> str:
+    """A column or quantity key with its unit: ``"gas_velocity_m_s"`` -> ``"gas velocity [m/s]"``; a key
+    without a unit suffix gets only its :func:`label`."""
+    name, unit = split_unit_suffix(key)
+    if not unit or name == key or key in _SYMBOLS:
+        return label(key)
+    return f"{label(name)} [{format_unit(unit)}]"

@@ -23,7 +23,7 @@ import re
 
 import numpy as np
 
-from labreduce.core.format import fmt_number
+from labreduce.core.format import column_label, fmt_number
 
 NBSP = "\u00a0"
 SHORT_CELL = 28  # characters: a cell this short never wraps
@@ -172,7 +172,7 @@ def layout(pdf, header: list[str], cells: list[list[str]], avail: float, given=N
 def table_cells(df) -> tuple[list[str], list[list[str]]]:
     """Header and cell texts of a DataFrame (float noise removed per column, numbers formatted, short cells and
     units glued)."""
-    header = [glue_header(c) for c in df.columns]
+    header = [glue_header(column_label(str(c))) for c in df.columns]  # raw identifiers get their labels
     cols = [denoise(list(df.iloc[:, j])) for j in range(df.shape[1])]
     cells = [[glue_cell(cell_text(cols[j][i])) for j in range(len(cols))] for i in range(len(df))]
     return header, cells
