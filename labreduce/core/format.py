@@ -193,3 +193,31 @@ def column_label(key: str) -> str:
     if not unit or name == key or key in _SYMBOLS:
         return label(key)
     return f"{label(name)} [{format_unit(unit)}]"
+
+
+def fmt_measured(value, err=None, lo=None, hi=None) -> str:
+    """A result as people read it: rounded to its uncertainty (GUM 7.2.6: the uncertainty to two significant
+    digits, the value to the same decimal place). ``err`` is a standard error; without it, the half-width of the
+    interval ``[lo, hi]``; without either, :func:`fmt_number`. The JSON keeps the exact numbers.
+
+    ``fmt_measured(0.09999, 0.012) == "0.100 ± 0.012"``; ``fmt_measured(2345.6, 120) == "2350 ± 120"``;
+    ``fmt_measured(1.2e-5, 3.4e-7) == "(1.200 ± 0.034)×10⁻⁵"``.
+    """
+    if err is None and lo is not None and hi is not None and _finite(lo) and _finite(hi):
+        err = abs(float(hi) - float(lo)) / 2
+    if not (_finite(value) and _finite(err)) or float(err) <= 0:
+        return fmt_number(value)
+    v, u = float(value), float(err)
+    e_u = math.floor(math.log10(u)) - 1  # the decimal place of the uncertainty's second digit
+    e_v = math.floor(math.log10(abs(v))) if v != 0 else e_u
+    if -3 <= e_v < 5 and e_u >= -6:
+        places = max(0, -e_u)
+        return f"{round(v, -e_u):.{places}f} ± {round(u, -e_u):.{places}f}"
+    scale = 10.0 ** e_v
+    places = max(0, e_v - e_u)
+    sup = str(e_v).translate(_SUPERSCRIPT)
+    return f"({v / scale:.{places}f} ± {u / scale:.{places}f})×10{sup}"
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (numbers.Real, np.floating)) and not isinstance(x, bool) and math.isfinite(float(x))

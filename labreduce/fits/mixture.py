@@ -193,10 +193,23 @@ def _fit_once(kind, edges, y, K, start, d_max, fit_d_max, scale=1.0):
         v = [p[f"v{k}"].value for k in range(K - 1)]
         return comps, v
 
+    # a finite-difference Jacobian moves one parameter at a time, so most components come back with the values
+    # of the last call: their class fractions are remembered (the same arrays, so the fit is bit for bit the same)
+    cache: dict = {}
+
+    def component(c):
+        key = tuple(c.values())
+        f = cache.get(key)
+        if f is None:
+            if len(cache) > 512:
+                cache.clear()
+            f = cache[key] = _component_cdf_diff(kind, edges, c)
+        return f
+
     def resid(p):
         comps, v = unpack(p)
         w = _weights(v)
-        m = sum(wk * _component_cdf_diff(kind, edges, c) for wk, c in zip(w, comps))
+        m = sum(wk * component(c) for wk, c in zip(w, comps))
         return (m - y) / scale
 
     with warnings.catch_warnings():

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from labreduce.readers.workbook import Column
+from labreduce.reports.figstyle import readable_log_axis
 
 
 def feed_cut_columns() -> tuple[Column, Column, Column]:
@@ -26,6 +27,10 @@ def finish_schumann_axes(fig, ax, title: str, legend_fontsize: float):
     ax.set_ylabel("cumulative undersize [%]")
     ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=legend_fontsize)
+    readable_log_axis(ax.xaxis)
+    readable_log_axis(ax.yaxis)
+    # outside the data: a Schumann plot's lines fill the axes
+    ax.legend(fontsize=legend_fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              frameon=False, ncol=1 if len(ax.get_legend_handles_labels()[0]) <= 14 else 2)
     fig.tight_layout()
     return fig

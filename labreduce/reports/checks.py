@@ -153,6 +153,60 @@ def page_ink(path: str | Path, scale: float = 0.5, footer_mm: float = 14.0) -> l
     return out
 
 
+MIN_PAGE_PT = 6.0
+_BROKEN = (
+    # an exponent cut off: 8.101×10⁻ / ⁴, 6.798×1 / 0⁻⁴, 2.5× / 10³
+    re.compile(r"×(?:1|10|10[⁻⁺])?[ \t]*\r?\n[ \t]*[0-9⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺]"),
+    re.compile(r"\n[ \t]*[⁰¹²³⁴⁵⁶⁷⁸⁹]"),  # a line that starts with a superscript digit: the rest of an exponent
+    re.compile(r"\d[.,]\r?\n\d"),  # 1. / 25
+    re.compile(r"\[[^\]\n]{0,20}\r?\n[^\[\n]{0,20}\]"),  # a unit in brackets split: [m / s⁻¹]
+)
+
+
+def page_characters(path: str | Path):
+    """Per page: (page width, height in pt, [(character, font size pt, left, bottom, right, top)]) with pypdfium2,
+    and the page's text (lines as the PDF lays them out)."""
+    import pypdfium2 as pdfium  # optional (dev extras): only the report tests read pages
+    import pypdfium2.raw as raw
+
+    doc = pdfium.PdfDocument(str(path))
+    try:
+        for i in range(len(doc)):
+            page = doc[i]
+            tp = page.get_textpage()
+            chars = []
+            for k in range(tp.count_chars()):
+                ch = chr(raw.FPDFText_GetUnicode(tp.raw, k))
+                if ch.isspace():
+                    continue
+                box = tp.get_charbox(k)
+                chars.append((ch, float(raw.FPDFText_GetFontSize(tp.raw, k)), *box))
+            text = tp.get_text_range()
+            yield page.get_width(), page.get_height(), chars, text
+            tp.close()
+            page.close()
+    finally:
+        doc.close()
+
+
+def page_problems(path: str | Path, min_pt: float = MIN_PAGE_PT) -> list[str]:
+    """What a reader would stumble on, page by page: text smaller than ``min_pt``, characters outside the page,
+    a number or a bracketed unit broken across lines. One message per problem kind and page."""
+    out = []
+    for n, (w, h, chars, text) in enumerate(page_characters(path), start=1):
+        small = sorted({round(c[1], 1) for c in chars if c[1] < min_pt - 1e-6})
+        if small:
+            out.append(f"page {n}: text at {small[0]:g} pt (minimum {min_pt:g} pt)")
+        outside = [c[0] for c in chars if c[2] < -0.5 or c[3] < -0.5 or c[4] > w + 0.5 or c[5] > h + 0.5]
+        if outside:
+            out.append(f"page {n}: {len(outside)} character(s) outside the page ({''.join(outside[:20])!r})")
+        for pat in _BROKEN:
+            m = pat.search(text)
+            if m:
+                out.append(f"page {n}: broken across lines: {m.group(0)!r}")
+    return out
+
+
 def blank_pages(path: str | Path, threshold: float = 0.002) -> list[int]:
     """1-based numbers of pages whose body carries (almost) no ink."""
     return [i + 1 for i, ink in enumerate(page_ink(path)) if ink < threshold]

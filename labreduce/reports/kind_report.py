@@ -23,7 +23,7 @@ import pandas as pd
 
 from labreduce import __version__
 from labreduce.core.document import Equation, Paragraph, Section, Table
-from labreduce.core.format import fmt_value
+from labreduce.core.format import fmt_measured, fmt_value, format_unit, label
 from labreduce.core.io import atomic_path
 from labreduce.reports.render import new_pdf, render_appendix, render_sections, title_page
 from labreduce.reports.templates import fill, load_template, logo_path
@@ -230,6 +230,31 @@ def _context(result, template, kind=None, campaign=None) -> dict:
             "date_range": format_date_range(result_date_range(result))}
 
 
+KEY_RESULTS = 8  # rows of the cover's key-results table
+
+
+def key_results(result, limit: int = KEY_RESULTS) -> pd.DataFrame | None:
+    """The cover's key results: the first ``limit`` summary rows that name a quantity, each value rounded to its
+    uncertainty (:func:`~labreduce.core.format.fmt_measured`; the JSON keeps the exact numbers)."""
+    try:
+        rows = [r for r in (result.summary_rows() or []) if "quantity" in r and r.get("value") is not None]
+    except Exception:  # noqa: BLE001 - the cover is optional; never fail a report on it
+        return None
+    out = []
+    for r in rows[:limit]:
+        ident = ", ".join(str(r[k]) for k in ("material", "condition") if r.get(k) not in (None, ""))
+        out.append({"result": label(str(r["quantity"])), "for": ident or "–",
+                    "value ± uncertainty (95 % interval)": fmt_measured(r["value"], r.get("se"),
+                                                                        r.get("ci95_lo"), r.get("ci95_hi")),
+                    "unit": format_unit(r.get("unit"))})
+    if not out:
+        return None
+    more = len(rows) - len(out)
+    df = pd.DataFrame(out)
+    df.attrs["more"] = more
+    return df
+
+
 def render_kind_report(kind, result, dest: Path, *, campaign: Path | None = None,
                        templates: str | Path | None = None, problems: list | None = None) -> Path:
     """Write the PDF report of one reduced experiment kind atomically to ``dest``.
@@ -260,6 +285,12 @@ def render_kind_report(kind, result, dest: Path, *, campaign: Path | None = None
                intro=fill(tpl.get("intro") or tp.get("intro") or "", **ctx), logo=logo_path(tpl),
                logo_width=float(tpl["document"].get("logo_width_mm", 30)), files_heading=tp["files_heading"],
                organisation=tpl["document"].get("organisation", ""))
+    keys = key_results(result)
+    if keys is not None:
+        more = keys.attrs.get("more", 0)
+        render_sections(pdf, [Section("Key results", [Table(
+            "Key results" + (f" (the first {len(keys)}; {more} more in the summary tables)" if more else ""),
+            keys, placement="body")], new_page=False)])
     sections = list(result.report_sections())
     methods, rest = methods_section(result, sections, tpl, kind)
     placeholder = Section(tpl["flags"]["title"])

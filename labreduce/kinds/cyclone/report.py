@@ -12,13 +12,14 @@ from labreduce.physics.cyclone import LUMP_EXPONENTS, THESIS_EXPONENTS
 
 _CAPTIONS = {
     "R_vs_pass": "Extent of attrition per pass against pass number, one panel per gas velocity; lines: the linear "
-                 "trend per test; open markers: passes excluded (debris at or below the balance resolution).",
+                 "trend per test over its fitted passes; open markers: passes excluded (debris at or below the balance resolution).",
     "mean_R_vs_variables": "Mean R over the passes against gas velocity, solids loading and particle size at fixed "
                            "levels of the other two, with the per-level log-log lines (thesis Table 4-2 method).",
     "unification": "Mean R against the lumped group X with the unification line the kernel uses and its 95 % "
                    "confidence band (thesis Fig 4-13); when the model selection kept the line through the origin, "
                    "the dashed line is the line with intercept R = c_cyc X − b_cyc it was compared with.",
-    "schumann": "Schumann plot: cumulative undersize against size normalised by the feed's lower sieve.",
+    "schumann": "Schumann plot: cumulative undersize against size normalised by the feed's lower sieve; solid: "
+                "cyclone debris, dashed: single-particle debris; sieves with zero undersize left out.",
 }
 
 

@@ -19,7 +19,7 @@ def figure_regional_extent(res):
     plt = _plt()
     sims = res.simulations
     names = sims[0].region_names
-    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    fig, ax = plt.subplots(figsize=(7.0, 4.0))
     n = len(sims)
     w = 0.8 / max(n, 1)
     x = np.arange(len(names))
@@ -38,7 +38,7 @@ def figure_regional_extent(res):
             bottom = bottom + vals
         for j, tot in enumerate(bottom):
             if tot > 0 and n > 1:
-                ax.text(x[j] - 0.4 + w * (i + 0.5), tot, s.name, rotation=90, fontsize=5, ha="center", va="bottom")
+                ax.text(x[j] - 0.4 + w * (i + 0.5), tot, s.name, rotation=90, fontsize=7, ha="center", va="bottom")
     ax.set_xticks(x, [f"Region {r}" for r in names], fontsize=8)
     ax.set_ylabel("R_k [-]")
     pos = np.concatenate([s.regional.iloc[:len(names)]["R_k"].to_numpy(float) for s in sims])
@@ -56,7 +56,7 @@ def figure_collision_parameters(res):
     """Figure 4-35 style: v² sin θ, N_col/p and η_col per region (chipping regions), P-W and P-P bars."""
     plt = _plt()
     sims = res.simulations
-    fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.2))
+    fig, axes = plt.subplots(1, 3, figsize=(7.0, 2.8))
     quantities = [("v2sin", "v_p² sin θ [m²/s²]"), ("N_col_p", "N_col/p [-]"), ("eta", "η_col [-]")]
     names = sims[0].region_names
     chip = [i for i, r in enumerate(names) if "chipping" in sims[0].regional.iloc[i]["mechanisms"]] or \
@@ -73,10 +73,10 @@ def figure_collision_parameters(res):
                 ax.bar(x - 0.4 + w * (j + 0.5), vals, w * 0.95, color=col, alpha=1.0 - 0.5 * (j // 2) / len(chip),
                        edgecolor="black", linewidth=0.3, label=f"R{names[ri]} {ty.upper()}")
                 j += 1
-        ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=6)
+        ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=7)
         ax.set_ylabel(lab, fontsize=8)
         ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=6)
+    axes[0].legend(fontsize=7)
     fig.suptitle("Collisional parameters in the impact regions", fontsize=9)
     fig.tight_layout()
     return fig
@@ -86,7 +86,7 @@ def figure_distributions(res):
     """Impact velocity and angle distributions per impact region (chipping regions) and type, pooled over
     simulations, as fractions of the collisions in the window."""
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.2))
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.1))
     h = pd.concat([s.histograms for s in res.simulations], ignore_index=True)
     reg0 = res.simulations[0].regional
     chip = [r for r, m in zip(reg0["region"], reg0["mechanisms"]) if "chipping" in m] or \
@@ -107,7 +107,7 @@ def figure_distributions(res):
         ax.set_xlabel(lab, fontsize=8)
         ax.set_ylabel("fraction of collisions [-]", fontsize=8)
         ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=6)
+    axes[0].legend(fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -124,7 +124,7 @@ def figure_power_law(res):
     lo, hi = min(pred.min(), ov["R"].min()) * 0.8, max(pred.max(), ov["R"].max()) * 1.25
     ax.plot([lo, hi], [lo, hi], "k--", linewidth=0.8)
     for p, r, n in zip(pred, ov["R"], ov["simulation"]):
-        ax.annotate(n, (p, r), fontsize=5)
+        ax.annotate(n, (p, r), fontsize=7)
     ax.set_xlabel("R predicted by A·" + " ".join(f"{k}^{v:.2f}" for k, v in f.exponents.items()) + " [-]",
                   fontsize=8)
     ax.set_ylabel("R (CFD-DEM, Eq 4-44) [-]", fontsize=8)

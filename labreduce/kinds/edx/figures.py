@@ -13,7 +13,7 @@ def composition_figure(spectra: pd.DataFrame, material_values: dict[str, dict], 
     """Left: mean wt% of each element per material (± SD over spectra); right: Mn/O mass ratio [-] of every
     spectrum, with the stoichiometric oxides between 1.5 and 3.6 as dashed lines."""
     mv, els = material_values, elements
-    fig, axs = plt.subplots(1, 2, figsize=(8, 3.6), gridspec_kw={"width_ratios": [2, 1]})
+    fig, axs = plt.subplots(1, 2, figsize=(7.0, 3.4), gridspec_kw={"width_ratios": [2, 1]})
     w = 0.8 / max(len(mv), 1)
     for k, (m, v) in enumerate(mv.items()):
         axs[0].bar(np.arange(len(els)) + k * w, [v["elements_wt_pct"][e]["mean"] for e in els], w,

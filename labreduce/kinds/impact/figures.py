@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.kinds.sieving import finish_schumann_axes
+from labreduce.reports.figstyle import LEGEND_PT, PAGE_WIDTH_IN, legend_outside, readable_log_axis, series_style
 
 
 def _pyplot():
@@ -23,7 +24,7 @@ def figure_breakability(result, fit):
     plt = _pyplot()
     runs = result.runs
     g = runs[(runs["material"] == fit.material) & (runs["washed"] == fit.washed) & (runs["impact_no"] == 1)]
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 3.8))
     used = g[g["in_fit"]]
     x = used["X_J_m2"].to_numpy()
     ax.vlines(x, used["R_minus"], used["R_plus"], color="0.7", lw=1.2, label="R⁻ … R⁺")
@@ -35,7 +36,8 @@ def figure_breakability(result, fit):
     ex = g[~g["in_fit"]]
     if len(ex):
         ax.plot(ex["X_J_m2"], ex["R"], "r^", ms=5, label="excluded (fragmentation)")
-    xs = np.linspace(0, max(x.max(), 1e-9) * 1.05, 200)
+    # the line and its band span the fitted points only: no trend drawn through the excluded data
+    xs = np.linspace(0, max(x.max(), 1e-9), 200)
     lo, hi = fit.line.predict_band(xs)
     ax.fill_between(xs, lo, hi, color="C0", alpha=0.2, label="95 % band of the line")
     ax.plot(xs, fit.line.predict(xs), "C0-", lw=1.2,
@@ -43,7 +45,7 @@ def figure_breakability(result, fit):
     ax.set_xlabel("X = ρ_p d_p v_p² sin θ [J m⁻²]")
     ax.set_ylabel(f"extent of breakage {fit.r_definition} [-]")
     ax.set_title(f"Breakability: {_label(fit)}")
-    ax.legend(fontsize=7, loc="upper left")
+    legend_outside(ax)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
@@ -52,7 +54,7 @@ def figure_breakability(result, fit):
 def figure_residuals(fit):
     """Residuals of a breakability line against X."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 2.8))
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 2.8))
     ax.axhline(0, color="0.5", lw=0.8)
     ax.plot(fit.line.x, fit.line.residuals, "o", ms=3.5, mfc="none")
     ax.set_xlabel("X = ρ_p d_p v_p² sin θ [J m⁻²]")
@@ -66,12 +68,17 @@ def figure_residuals(fit):
 def figure_angles(table: pd.DataFrame):
     """The angle analysis of thesis Fig 3-14."""
     plt = _pyplot()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.6, 3.6))
-    for (mat, washed, cut, ang), g in table.groupby(["material", "washed", "cut_um", "angle_deg"]):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(PAGE_WIDTH_IN, 3.4))
+    groups = table.groupby(["material", "washed", "cut_um", "angle_deg"])
+    for i, ((mat, washed, cut, ang), g) in enumerate(groups):
         lab = f"{mat} {cut} µm, {ang:g}°"
-        a1.plot(g["v_sin_m_s"], g["R_sin"], "o-", ms=3.5, label=lab)
+        st = series_style(i)
+        # points joined left to right: sorted by the plotted x
+        g1 = g.sort_values("v_sin_m_s")
+        a1.plot(g1["v_sin_m_s"], g1["R_sin"], ms=3.5, label=lab, **st)
         if ang < 90:
-            a2.plot(g["v_cos_m_s"], g["R_1_minus_sin"], "o-", ms=3.5, label=lab)
+            g2 = g.sort_values("v_cos_m_s")
+            a2.plot(g2["v_cos_m_s"], g2["R_1_minus_sin"], ms=3.5, label=lab, **st)
     a1.set_xlabel("v_p sin θ [m s⁻¹]")
     a1.set_ylabel("R sin θ [-]")
     a2.set_xlabel("v_p cos θ [m s⁻¹]")
@@ -80,37 +87,49 @@ def figure_angles(table: pd.DataFrame):
     a2.set_title("tangential component")
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    a1.legend(fontsize=6)
-    fig.tight_layout()
+    fig.legend(*a1.get_legend_handles_labels(), fontsize=LEGEND_PT, loc="lower center", ncol=3, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    rows = (len(groups) + 2) // 3
+    fig.set_figheight(3.4 + 0.16 * rows)  # room for the legend under both axes
+    fig.tight_layout(rect=(0, min(0.5, 0.16 * rows / fig.get_figheight() + 0.02), 1, 1))
     return fig
 
 
 def figure_fatigue(table: pd.DataFrame):
     """R per impact against the number of impacts (thesis Figs 3-22, 3-27)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
-    for (mat, washed, lo, hi, v), g in table.groupby(["material", "washed", "feed_lo_um", "feed_hi_um",
-                                                     "velocity_m_s"]):
-        ax.plot(g["impact_no"], g["R"], "o-", ms=3.5,
-                label=f"{mat} {'w' if washed else 'nw'} {lo:g}-{hi:g} µm, {v:g} m/s")
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 3.8))
+    for i, ((mat, washed, lo, hi, v), g) in enumerate(table.groupby(["material", "washed", "feed_lo_um",
+                                                                      "feed_hi_um", "velocity_m_s"])):
+        g = g.sort_values("impact_no")
+        ax.plot(g["impact_no"], g["R"], ms=3.5, label=f"{mat} {'w' if washed else 'nw'} {lo:g}-{hi:g} µm, {v:g} m/s",
+                **series_style(i))
     ax.set_xlabel("number of impacts [-]")
     ax.set_ylabel("extent of breakage R per impact [-]")
     ax.set_yscale("log")
+    readable_log_axis(ax.yaxis)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=6, ncol=2)
+    legend_outside(ax)
     fig.tight_layout()
     return fig
 
 
 def figure_schumann(sch: pd.DataFrame):
-    """Schumann plot of the post-test sievings with the fragmentation threshold R′."""
+    """Schumann plot of the post-test sievings with the fragmentation threshold R′.
+
+    A sieve with zero undersize has no place on a log axis: it is left out (not clipped to a made-up floor and
+    drawn as a measurement). R′ (Eq 3-11) is drawn at the cut-off sieve, d/d_f of the cut-off, as a star."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for rid, g in sch.groupby("run_id"):
-        ax.plot(g["d_over_df"], g["undersize_percent"].clip(lower=1e-4), "o-", ms=3, label=str(rid))
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 4.0))
+    for i, (rid, g) in enumerate(sch.groupby("run_id")):
+        g = g[g["undersize_percent"] > 0].sort_values("d_over_df")
+        if len(g):
+            ax.plot(g["d_over_df"], g["undersize_percent"], ms=3, label=str(rid), **series_style(i))
     c = sch.drop_duplicates("run_id")
-    ax.plot(c["cutoff_over_df"], 100 * c["R_prime"], "k*", ms=9, label="fragmentation threshold R′ (Eq 3-11)")
-    return finish_schumann_axes(fig, ax, "Schumann plot", 6)
+    c = c[c["R_prime"] > 0]
+    ax.plot(c["cutoff_over_df"], 100 * c["R_prime"], "k*", ms=9, linestyle="none",
+            label="R′ at the cut-off sieve (fragmentation threshold, Eq 3-11)")
+    return finish_schumann_axes(fig, ax, "Schumann plot (sieves with zero undersize left out)", LEGEND_PT)
 
 
 def impact_figures(result) -> dict:

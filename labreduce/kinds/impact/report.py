@@ -64,8 +64,15 @@ def impact_report_sections(self, figures: dict) -> list:
         cap = {"angles": "Angle analysis: R sin θ against v_p sin θ, and R(1 − sin θ) against v_p cos θ "
                          "(thesis Fig 3-14)",
                "fatigue": "Extent of breakage against the number of impacts (thesis Figs 3-22, 3-27)",
-               "schumann": "Schumann plot of post-test sievings with the fragmentation threshold"}.get(
-            name, name.replace("_", " ") + ": R with the R⁻…R⁺ band, the fitted line and its 95 % band")
+               "schumann": "Schumann plot of post-test sievings (cumulative undersize against d/d_f; sieves with "
+                           "zero undersize left out); stars: the fragmentation threshold R′ (Eq 3-11) of each run, "
+                           "drawn at its cut-off sieve"}.get(name)
+        if cap is None and name.startswith("residuals_"):
+            cap = (f"Residuals of the breakability line ({name[len('residuals_'):].replace('_', ', ')}): R minus the "
+                   "fitted R against X, for the runs in the fit")
+        elif cap is None:
+            cap = name.replace("_", " ") + ": R with the R⁻…R⁺ band, the fitted line (over the fitted runs) and its " \
+                "95 % band; triangles: runs excluded from the fit"
         results.blocks.append(Figure(cap, fig))
     r = self.runs
     run_tab = pd.DataFrame({"run": r["run_id"], "tester": r["tester"], "cut [µm]": r["feed_lo_um"].map("{:g}".format)

@@ -25,13 +25,13 @@ def curves_figure(indents: list[IndentResult], curves: list, material: str):
     ax.set_ylabel("load F [mN]")
     ax.set_title(f"{material}: load-displacement curves (dashed: power-law unloading fits)")
     if len(ax.lines) <= 24:
-        ax.legend(fontsize=6, ncol=2)
+        ax.legend(fontsize=7, ncol=2)
     return fig
 
 
 def modulus_hardness_figure(indents: list[IndentResult], materials: list[str]):
     """E [GPa] and H [GPa] of every valid indent per material, with the mean ± SD (ddof = 1) beside them."""
-    fig, axs = plt.subplots(1, 2, figsize=(7.5, 3.4))
+    fig, axs = plt.subplots(1, 2, figsize=(7.0, 3.5))
     for k, (attr, lab) in enumerate((("E", "E [GPa]"), ("H", "H [GPa]"))):
         for j, mat in enumerate(materials):
             vals = [getattr(r, attr) / 1e9 for r in indents if r.material == mat and r.valid]

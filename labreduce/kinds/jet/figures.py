@@ -32,7 +32,7 @@ def figure_rates(r):
     """Ṙ(t) on a log axis, segments labelled [u_jet; d_or] as Figure 5-14, steady windows shaded."""
     import matplotlib.pyplot as plt  # heavy: loaded when a figure is drawn
 
-    fig, ax = plt.subplots(figsize=(9.0, 4.4))
+    fig, ax = plt.subplots(figsize=(7.0, 3.7))
     iv = r.intervals[r.intervals["measured"]]
     tmid = 0.5 * (_days(r, iv["t_start"]) + _days(r, iv["t_end"]))
     for ph, mk, c in (("porous", "o", "C0"), ("jet", "s", "C3")):
@@ -50,7 +50,7 @@ def figure_rates(r):
             shaded = True
             ax.hlines(s["rate_per_s"], _days(r, s["steady_from"]), b, color="k", lw=1.0)
         ax.text(0.5 * (a + b), ymax * 1.6, seg_label(s) + ("" if s["steady"] else " ✗"), rotation=90,
-                fontsize=6, ha="center", va="bottom", color="0.25" if s["steady"] else "C3")
+                fontsize=7, ha="center", va="bottom", color="0.25" if s["steady"] else "C3")
     if np.isfinite(r.R_bb):
         ax.axhline(r.R_bb, color="C0", ls="--", lw=0.8, label=f"Ṙ_bb = {r.R_bb:.3g} s⁻¹")
     ax.set_yscale("log")
@@ -72,7 +72,7 @@ def figure_power_law(r):
     jt = r.jet_table[np.isfinite(r.jet_table["R_jet_per_s"])]
     u_ref, d_ref = r.fits["u_ref"], r.fits["d_ref"]
     off, ll = r.fits.get("offset_nls"), r.fits.get("loglinear")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.8))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(7.0, 3.3))
     s1 = jt[np.isclose(jt["d_or_m"], d_ref)]
     s2 = jt[np.isclose(jt["u_jet_m_s"], u_ref)]
     a1.errorbar(s1["u_jet_m_s"], s1["R_jet_per_s"], yerr=1.96 * s1["R_jet_se"], fmt="o", ms=4, capsize=2,
@@ -98,7 +98,7 @@ def figure_power_law(r):
     for a in (a1, a2):
         a.set_ylabel("Ṙ_jet = Ṙ_tot − Ṙ_bb [s⁻¹] (Eq 5-15)")
         a.grid(alpha=0.3)
-        a.legend(fontsize=6, loc="upper left")
+        a.legend(fontsize=7, loc="upper left")
     fig.suptitle(f"{r.setup.material}: jet-induced attrition (bars: 95 %)", fontsize=9)
     fig.tight_layout()
     return fig

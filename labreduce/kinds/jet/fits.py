@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
+from labreduce.core.format import fmt_number
 from labreduce.fits.linear import LineFit, fit_line
 from labreduce.fits.modelselect import THRESHOLD_NAMES, NestedComparison, SelectionPolicy, common_exponent_names
 from labreduce.fits.powerlaw import check_identifiable, fit_power_law_loglinear, fit_power_law_nls
@@ -387,11 +388,13 @@ class JetModelSelection:
 
 def _stat_text(c: NestedComparison) -> str:
     """F, p and AICc of a comparison and the decision rule, e.g. "F = 0.54, p = 0.47 ≥ 0.05"."""
-    a0, a1 = (f"{v:.1f}" if np.isfinite(v) else "∞" for v in (c.aicc_simple, c.aicc_full))
+    # AICc is undefined with too few points for its correction (n ≤ k + 1): said so, not printed as "inf"
+    a0, a1 = (f"{v:.1f}" if np.isfinite(v) else "undefined (too few points)" for v in (c.aicc_simple, c.aicc_full))
+    F, p = fmt_number(c.F, 3), fmt_number(c.p_value, 3)
     if c.criterion == "F":
         rel = "<" if c.p_value < c.alpha else "≥"
-        return f"F = {c.F:.3g}, p = {c.p_value:.3g} {rel} {c.alpha:g}; AICc {a0} vs {a1}"
-    return f"AICc {a0} vs {a1} (the fuller model needs it lower by more than 2); F = {c.F:.3g}, p = {c.p_value:.3g}"
+        return f"F = {F}, p = {p} {rel} {c.alpha:g}; AICc {a0} vs {a1}"
+    return f"AICc {a0} vs {a1} (the fuller model needs it lower by more than 2); F = {F}, p = {p}"
 
 
 def select_jet_model(comparisons: dict, policy: SelectionPolicy) -> JetModelSelection:

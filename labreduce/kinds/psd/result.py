@@ -4,11 +4,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
 from labreduce.core.format import fmt_number as fn
 from labreduce.core.result import ReductionResult
+from labreduce.fits.psd_models import CDFS
 from labreduce.psd.figures import overlay_figure
 
 
@@ -55,8 +57,23 @@ class PSDCampaignResult(ReductionResult):
     def figures(self) -> dict:
         cached = getattr(self, "_figure_cache", None)
         if cached is None:
-            cached = self._figure_cache = {"psd_overlay": overlay_figure(self.curves)} if self.files else {}
+            cached = self._figure_cache = ({"psd_overlay": overlay_figure(self.curves, self.model_curves())}
+                                           if self.files else {})
         return dict(cached)
+
+    def model_curves(self) -> list:
+        """The best model (rank 1 by AIC) of every record as ``(curve label, x µm, Q)`` for the overlay figure."""
+        out = []
+        for label, v in self.curves:
+            best = [f for f in self.fits if f.get("rank") == 1 and f["record"] == v.record
+                    and Path(f["file"]).name[:30] in label]
+            if not best or best[0]["model"] not in CDFS:
+                continue
+            cdf, names = CDFS[best[0]["model"]]
+            e = v.edges_um[v.edges_um > 0]
+            x = np.geomspace(e[0], e[-1], 120)
+            out.append((label, x, cdf(x, *(best[0][n] for n in names))))
+        return out
 
     def report_sections(self) -> list:
         rows = [{"file": Path(s["file"]).name[:34], "record": s["record"], "Dv10 [µm]": fn(s.get("dv10_um")),
@@ -82,7 +99,8 @@ class PSDCampaignResult(ReductionResult):
                                         f"{m['n_components']} beta component(s) on [0, {fn(m['d_max_um'])} µm] "
                                         f"(chosen by BIC): {comps}."))
         for name, fig in self.figures().items():
-            sec.blocks.append(Figure("Overlaid volume densities q3* and cumulative Q3 of every record", fig))
+            sec.blocks.append(Figure("Overlaid volume densities q3* (left) and cumulative Q3 (right) of every record; "
+                                     "dashed: the best model by AIC fitted to each record's Q3", fig))
         return [sec]
 
     def summary_rows(self) -> list[dict]:
