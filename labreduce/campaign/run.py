@@ -63,6 +63,8 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
     entries = []
     it = progress(found, desc="reducing", unit="kind") if progress else found
     for kind, folder in it:
+        if hasattr(it, "set_description_str"):  # the bar names the experiment being reduced
+            it.set_description_str(f"reducing {kind.name} ({kind.dirname}/)")
         res = kind.reduce(folder, **settings_for(kind))
         results.append((kind, res))
         entries.append(write_kind_outputs(kind, res, out, report=report))
