@@ -66,9 +66,11 @@ def test_impact_title_page_hashes_every_raw_file(impact):
 
     _, result, _, text = impact
     first = text.split("page 1")[0]
+    assert "listed with their SHA-256 in Table A1 of the appendix" in " ".join(first.split())
+    appendix = text[text.rindex("Appendix"):]  # provenance is an appendix table, not 5 pt lines on the cover
     for f in result.files:
         if Path(f).is_file():
-            assert sha256(f) in first
+            assert sha256(f) in appendix
 
 
 FITTED = ("slope_m2_J", "slope_se", "slope_ci95", "b_sp", "b_sp_se", "b_sp_ci95", "r2", "v_p0_m_s")

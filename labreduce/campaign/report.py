@@ -17,9 +17,9 @@ from labreduce import __version__
 from labreduce.campaign.kernels import kernels_from_results
 from labreduce.core.format import fmt_interval, fmt_number, fmt_value, format_unit, label, split_unit_suffix
 from labreduce.core.io import atomic_path
-from labreduce.reports import (Paragraph, Section, Table, format_date_range, new_pdf, render_kind_report,
-                               render_appendix, render_sections, result_date_range, result_materials,
-                               title_page)
+from labreduce.reports import (Paragraph, Section, Table, format_date_range, key_results, new_pdf,
+                               render_appendix, render_kind_report, render_sections, result_date_range,
+                               result_materials, title_page)
 from labreduce.reports.templates import fill, load_template, logo_path
 
 ID_COLUMNS = ("experiment", "kind", "sample", "material", "run", "id", "name")
@@ -189,10 +189,26 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     tp = tpl["title_page"]
     title = fill(tp["title"], **ctx)
     pdf = new_pdf(title, tpl["document"]["footer"])
-    title_page(pdf, title, fill(tp["subtitle"], **ctx), files, [f"labreduce version {__version__}"],
+    mats = sorted({m for _, r in results for m in result_materials(r)})
+    dates = sorted(d for _, r in results for d in (result_date_range(r) or ()))
+    cover = ["Reduced: " + ", ".join(f"{k.name} ({len(r.files)} file(s))" for k, r in results),
+             f"Materials: {', '.join(mats) if mats else 'not recorded'}",
+             f"Data recorded: {format_date_range((dates[0], dates[-1]) if dates else None)}",
+             f"labreduce version {__version__}"]
+    title_page(pdf, title, fill(tp["subtitle"], **ctx), files, cover,
                root=campaign.parent, intro=fill(tp.get("intro", ""), **ctx), logo=logo_path(tpl),
                logo_width=float(tpl["document"].get("logo_width_mm", 30)), files_heading=tp["files_heading"],
                organisation=tpl["document"].get("organisation", ""))
+
+    keys = []
+    for k, r in results:
+        kr = key_results(r, limit=2)
+        if kr is not None:
+            keys += [{"experiment": k.name, **row} for row in kr.to_dict("records")]
+    if keys:
+        render_sections(pdf, [Section("Key results", [Table(
+            "Key results, the first two of each experiment (value ± half-width of the 95 % interval)",
+            pd.DataFrame(keys), placement="body")], new_page=False)])
 
     kinds = pd.DataFrame([{"experiment": k.name, "title": k.title, "folder": f"{k.dirname}/",
                            "files": len(r.files), "flags": len(r.flags),

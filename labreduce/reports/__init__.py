@@ -20,8 +20,8 @@ from __future__ import annotations
 
 from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
 from labreduce.core.format import fmt_interval, fmt_number, fmt_pm, fmt_value
-from labreduce.reports.kind_report import (campaign_of, flags_section, format_date_range, methods_section,
-                                           order_sections, render_kind_report, render_result_report,
+from labreduce.reports.kind_report import (campaign_of, flags_section, format_date_range, key_results,
+                                           methods_section, order_sections, render_kind_report, render_result_report,
                                            result_date_range, result_materials, setting_meanings, settings_table)
 from labreduce.reports.render import (display_path, fixed_date, new_pdf, render_appendix, render_sections,
                                      title_page)
@@ -31,4 +31,4 @@ __all__ = ["Section", "Paragraph", "Equation", "Table", "Figure", "render_kind_r
            "new_pdf", "title_page", "flags_section", "methods_section", "render_sections", "fmt_number",
            "fmt_interval", "fmt_pm", "fmt_value", "load_template", "order_sections", "settings_table",
            "setting_meanings", "result_materials", "result_date_range", "format_date_range", "campaign_of",
-           "display_path", "fixed_date", "render_appendix"]
+           "display_path", "fixed_date", "render_appendix", "key_results"]

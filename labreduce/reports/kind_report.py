@@ -23,7 +23,7 @@ import pandas as pd
 
 from labreduce import __version__
 from labreduce.core.document import Equation, Paragraph, Section, Table
-from labreduce.core.format import fmt_measured, fmt_value, format_unit, label
+from labreduce.core.format import fmt_measured, fmt_value, format_unit, label, split_unit_suffix
 from labreduce.core.io import atomic_path
 from labreduce.reports.render import new_pdf, render_appendix, render_sections, title_page
 from labreduce.reports.templates import fill, load_template, logo_path
@@ -231,15 +231,29 @@ def _context(result, template, kind=None, campaign=None) -> dict:
 
 
 KEY_RESULTS = 8  # rows of the cover's key-results table
+_ROW_IDS = {"experiment", "kind", "material", "condition", "sample", "run", "id", "name", "n", "date"}
 
 
 def key_results(result, limit: int = KEY_RESULTS) -> pd.DataFrame | None:
     """The cover's key results: the first ``limit`` summary rows that name a quantity, each value rounded to its
     uncertainty (:func:`~labreduce.core.format.fmt_measured`; the JSON keeps the exact numbers)."""
     try:
-        rows = [r for r in (result.summary_rows() or []) if "quantity" in r and r.get("value") is not None]
+        raw = list(result.summary_rows() or [])
     except Exception:  # noqa: BLE001 - the cover is optional; never fail a report on it
         return None
+    rows = []
+    for r in raw:
+        if "quantity" in r:
+            if r.get("value") is not None:
+                rows.append(r)
+            continue
+        # a wide row ({"material": ..., "E_GPa": 41.4}): one result per numeric field, unit from its suffix
+        for k, v in r.items():
+            if k in _ROW_IDS or isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
+                continue
+            q, unit = split_unit_suffix(k)
+            rows.append({"quantity": q, "value": v, "unit": unit, "material": r.get("material"),
+                         "condition": ", ".join(str(r[i]) for i in ("sample", "run") if r.get(i))})
     out = []
     for r in rows[:limit]:
         ident = ", ".join(str(r[k]) for k in ("material", "condition") if r.get(k) not in (None, ""))
