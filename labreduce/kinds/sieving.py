@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from labreduce.readers.workbook import Column
-from labreduce.reports.figstyle import readable_log_axis
+from labreduce.reports.figstyle import legend_below, readable_log_axis
 
 
 def feed_cut_columns() -> tuple[Column, Column, Column]:
@@ -29,8 +29,7 @@ def finish_schumann_axes(fig, ax, title: str, legend_fontsize: float):
     ax.grid(alpha=0.3, which="both")
     readable_log_axis(ax.xaxis)
     readable_log_axis(ax.yaxis)
-    # outside the data: a Schumann plot's lines fill the axes
-    ax.legend(fontsize=legend_fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
-              frameon=False, ncol=1 if len(ax.get_legend_handles_labels()[0]) <= 14 else 2)
+    # under the axes, off the data (beside them it would widen the figure past the page and shrink its text)
+    legend_below(ax, fontsize=legend_fontsize, ncol=2)
     fig.tight_layout()
     return fig

@@ -158,7 +158,7 @@ _BROKEN = (
     # an exponent cut off: 8.101×10⁻ / ⁴, 6.798×1 / 0⁻⁴, 2.5× / 10³
     re.compile(r"×(?:1|10|10[⁻⁺])?[ \t]*\r?\n[ \t]*[0-9⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺]"),
     re.compile(r"\n[ \t]*[⁰¹²³⁴⁵⁶⁷⁸⁹]"),  # a line that starts with a superscript digit: the rest of an exponent
-    re.compile(r"\d[.,]\r?\n\d"),  # 1. / 25
+    re.compile(r"\d\.\r?\n\d"),  # 1. / 25 (a comma at a line end is a list, not a decimal)
     re.compile(r"\[[^\]\n]{0,20}\r?\n[^\[\n]{0,20}\]"),  # a unit in brackets split: [m / s⁻¹]
 )
 

@@ -9,7 +9,9 @@ from __future__ import annotations
 import itertools
 import math
 
-PAGE_WIDTH_IN = 7.0  # the A4 text width is 180 mm = 7.09 in
+from labreduce.core.format import fmt_number
+
+PAGE_WIDTH_IN = 6.6  # the A4 text width is 180 mm = 7.09 in; slack for labels the tight bounding box adds
 MIN_PT = 7.0
 LEGEND_PT = 7.0
 # ten colours and eight markers: (colour, marker) pairs repeat only after 40 series (lcm of 10 and 8)
@@ -30,12 +32,13 @@ def series_styles(n: int) -> list[dict]:
 
 
 def legend_outside(ax, fontsize: float = LEGEND_PT, ncol: int | None = None, **kw):
-    """A legend to the right of the axes (never over the data); long legends take two columns."""
+    """A legend to the right of the axes (never over the data); more than 10 entries go under the axes."""
     handles, labels = ax.get_legend_handles_labels()
     if not handles:
         return None
-    if ncol is None:
-        ncol = 1 if len(handles) <= 12 else 2
+    if len(handles) > 10:  # a long legend beside the axes would squeeze them: under the axes, in columns
+        return legend_below(ax, fontsize=fontsize, ncol=ncol or 2, **kw)
+    ncol = ncol or 1
     return ax.legend(fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
                      frameon=False, ncol=ncol, **kw)
 
@@ -45,7 +48,7 @@ def legend_below(ax, fontsize: float = LEGEND_PT, ncol: int = 3, **kw):
     handles, _ = ax.get_legend_handles_labels()
     if not handles:
         return None
-    return ax.legend(fontsize=fontsize, loc="upper center", bbox_to_anchor=(0.5, -0.18), frameon=False, ncol=ncol,
+    return ax.legend(fontsize=fontsize, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False, ncol=ncol,
                      **kw)
 
 
@@ -64,15 +67,18 @@ def readable_log_axis(axis) -> None:
     """Tick labels on a log axis that neither vanish nor collide: over less than 1.5 decades ticks at 1, 2 and 5
     times the powers of ten, all labelled; over more, labels at the powers of ten only (minor ticks unlabelled).
     Call after the data are plotted (it reads the view limits)."""
-    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter  # with pyplot
+    from matplotlib.ticker import (FuncFormatter, LogFormatterSciNotation, LogLocator, MaxNLocator,  # with pyplot
+                                   NullFormatter)
 
     lo, hi = sorted(axis.get_view_interval())
     if not (lo > 0 and hi > lo):
         return
     decades = math.log10(hi / lo)
     if decades < 1.5:
-        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-        axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False))
+        # within a decade or so the powers of ten are too few to label: a few round values, printed short
+        # ("2.5×10⁻³"), so that neither do labels vanish nor collide
+        axis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: fmt_number(v, 2) if v > 0 else ""))
     else:
         axis.set_major_locator(LogLocator(base=10, numticks=8))
         axis.set_major_formatter(LogFormatterSciNotation())
