@@ -41,7 +41,11 @@ class TableDemo(DemoResult):
                              "R [-]": np.linspace(1e-4, 8.101e-4, 60)})
         return super().report_sections() + [Section("Wide and long tables", [
             Table("Twenty columns of regional DEM statistics", wide_table()),
-            Table("Every run", runs)])]
+            Table("Every run", runs),
+            # the report's own proportions leave a number column too narrow: it still gets its number's width
+            Table("Given proportions", pd.DataFrame({"criterion": ["d) h_bed < 2 d_bed (slugging, Yang 2003)"],
+                                                     "value": [8.101e-4], "limit": [6.285e-4]}),
+                  col_widths=[150, 5, 5])])]
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +73,7 @@ def test_float_noise_prints_as_zero_and_numbers_stay_whole(report):
     _, _, text = report
     assert "10⁻¹³" not in text
     assert "8.101×10⁻⁴" in text  # the last run's R, one token on one line
+    assert "8.101×10⁻⁴ 6.285×10⁻⁴" in text  # the narrow given column widened to its number
 
 
 def test_figures_have_axis_labels_and_readable_text_at_the_matplotlib_level(report):

@@ -152,9 +152,12 @@ def column_groups(mins: list[float], ids: list[int], avail: float) -> list[list[
 
 def layout(pdf, header: list[str], cells: list[list[str]], avail: float, given=None):
     """Font size and column groups with their widths: ``(size, [(column indices, widths mm), ...])``."""
-    if given:
+    if given:  # the report's proportions, but never narrower than a column's widest number or unit
         tot = float(sum(given))
-        return SIZES[0], [(list(range(len(header))), [avail * g / tot for g in given])]
+        mins = min_widths(pdf, header, cells, SIZES[0])
+        if sum(mins) <= avail:
+            wanted = [max(avail * g / tot, m) for g, m in zip(given, mins)]
+            return SIZES[0], [(list(range(len(header))), fit_widths(wanted, mins, avail))]
     for size in SIZES:
         mins = min_widths(pdf, header, cells, size)
         if sum(mins) <= avail:

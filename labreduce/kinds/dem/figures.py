@@ -19,7 +19,7 @@ def figure_regional_extent(res):
     plt = _plt()
     sims = res.simulations
     names = sims[0].region_names
-    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    fig, ax = plt.subplots(figsize=(6.6, 4.0))
     n = len(sims)
     w = 0.8 / max(n, 1)
     x = np.arange(len(names))
@@ -36,9 +36,11 @@ def figure_regional_extent(res):
                    edgecolor="black", linewidth=0.3, label={"pw": "P-W chipping", "pp": "P-P chipping",
                                                             "wear": "wear"}[key] if i == 0 else None)
             bottom = bottom + vals
+        # each bar's number (names listed under the axes); with many bars only in the first region, so that
+        # numbers never collide
         for j, tot in enumerate(bottom):
-            if tot > 0 and n > 1:
-                ax.text(x[j] - 0.4 + w * (i + 0.5), tot, s.name, rotation=90, fontsize=7, ha="center", va="bottom")
+            if tot > 0 and n > 1 and (n <= 4 or j == 0):
+                ax.text(x[j] - 0.4 + w * (i + 0.5), tot, str(i + 1), fontsize=7, ha="center", va="bottom")
     ax.set_xticks(x, [f"Region {r}" for r in names], fontsize=8)
     ax.set_ylabel("R_k [-]")
     pos = np.concatenate([s.regional.iloc[:len(names)]["R_k"].to_numpy(float) for s in sims])
@@ -46,7 +48,11 @@ def figure_regional_extent(res):
     ax.set_yscale("log")
     if len(pos):
         ax.set_ylim(pos.min() / 3, pos.max() * 6)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False)
+    if n > 1:
+        ax.text(0.0, -0.12, "bars left to right in each region: " + ", ".join(f"{i + 1} {s.name}"
+                                                                                for i, s in enumerate(sims)),
+                transform=ax.transAxes, fontsize=7, va="top", wrap=True)
     ax.set_title("Regional extent of attrition per pass", fontsize=9)
     fig.tight_layout()
     return fig
