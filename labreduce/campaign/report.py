@@ -90,7 +90,7 @@ def statistics_tables(df: pd.DataFrame, caption: str, max_columns: int = 10) -> 
     for n, ch in enumerate(chunks):
         part = df[ids + ch].astype(object).where(df[ids + ch].notna(), None)
         cap = caption if len(chunks) == 1 else f"{caption} (part {n + 1} of {len(chunks)})"
-        out.append(Table(cap, part))
+        out.append(Table(cap, part, placement="body"))  # the summary's main table stays in the body
     return out
 
 
@@ -227,7 +227,7 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     ks = kernels if kernels is not None else load_kernels(out, results)
     if ks:
         sections.append(Section(t["title"], [Paragraph(t["intro"]),
-                                             Table(t["caption"], kernels_frame(ks))]))
+                                             Table(t["caption"], kernels_frame(ks), placement="body")]))
     else:
         sections.append(Section(t["title"], [Paragraph(t["none"])]))
 
@@ -236,7 +236,7 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
         df = pd.DataFrame([{"experiment": k, "kind": f.kind, "level": f.level, "where": f.where,
                             "message": f.message} for k, f in flags])
         sections.append(Section(t["title"], [Paragraph(fill(t["intro"], **ctx)),
-                                             Table(t["caption"], df)]))
+                                             Table(t["caption"], df, placement="body")]))
     else:
         sections.append(Section(t["title"], [Paragraph(t["none"])]))
     render_sections(pdf, sections)
