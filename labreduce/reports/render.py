@@ -22,7 +22,6 @@ import pandas as pd
 
 from labreduce import __version__
 from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
-from labreduce.core.format import fmt_number
 from labreduce.core.io import figure_png, png_size, sha256
 from labreduce.reports.checks import figure_problems, figure_text_problems
 from labreduce.reports.tables import APPENDIX_ROWS, draw_table, layout, table_cells
@@ -74,10 +73,6 @@ def new_pdf(title: str, footer: str | None = None):
     pdf.counters = {"table": 0, "figure": 0}  # "Table n." / "Figure n." before captions
     pdf.appendix = []  # (label, Table) moved to the appendix, rendered by render_appendix
     return pdf
-
-
-def _fmt(v) -> str:
-    return fmt_number(v) if v is None or isinstance(v, (int, float)) or hasattr(v, "dtype") else str(v)
 
 
 def _render_table(pdf, t: Table) -> None:
