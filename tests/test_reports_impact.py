@@ -43,12 +43,12 @@ def test_impact_figures_have_axis_labels_with_units(impact):
     _, result, _, text = impact
     figs = result.figures()
     assert figs
+    from labreduce.reports.checks import figure_text_problems
+
     for name, fig in figs.items():
+        # figures are embedded as their PNG (drawn once), so labels are checked on the figure, not in PDF text
         assert figure_problems(fig) == [], name
-        for ax in fig.axes:
-            for label in (ax.get_xlabel(), ax.get_ylabel()):
-                if label:
-                    assert flat(label) in flat(text), (name, label)
+        assert figure_text_problems(fig) == [], name  # nothing below 7 pt
         plt.close(fig)
     assert "names no unit" not in text and "has no label" not in text
 
