@@ -27,7 +27,7 @@ def test_text_pint_cannot_read_is_printed_as_written():
 @pytest.mark.parametrize("key, printed", [
     ("envelope_density_cv", "envelope density CV"), ("envelope_density_kg_m3", "envelope density [kg/m³]"),
     ("gas_velocity_m_s", "gas velocity [m/s]"), ("slope_m2_J", "slope [m²/J]"), ("mass_fraction", "mass fraction"),
-    ("sigma_g", "sigma_g"), ("b_sp", "b_sp"), ("D[4,3]", "D[4,3]"), ("n", "n"), ("R_k", "R_k"),
+    ("sigma_g", "sigma_g"), ("b_sp", "b_sp"), ("c_cyc", "c_cyc"), ("R_bb", "R_bb"), ("D[4,3]", "D[4,3]"), ("n", "n"), ("R_k", "R_k"),
 ])
 def test_raw_identifiers_get_labels_and_symbols_stay(key, printed):
     assert column_label(key) == printed

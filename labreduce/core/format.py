@@ -181,7 +181,8 @@ def label(identifier: str) -> str:
     """A raw identifier as a reader's label: ``envelope_density_cv`` -> ``"envelope density CV"``; text that is
     not a snake_case identifier (``"D[4,3]"``, ``"v_p0"`` symbols with one short part) is returned as given."""
     s = str(identifier)
-    if s in _SYMBOLS or not _IDENTIFIER.match(s) or all(len(p) <= 2 for p in s.split("_")[1:]) and len(s.split("_")[0]) <= 2:
+    # a first part of one or two letters is a symbol with a subscript (R_bb, c_cyc, E_cv, v_p0), not words
+    if s in _SYMBOLS or not _IDENTIFIER.match(s) or len(s.split("_")[0]) <= 2:
         return s
     return " ".join(_ACRONYMS.get(w.lower(), w) for w in s.split("_"))
 
