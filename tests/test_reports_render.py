@@ -74,13 +74,18 @@ def test_no_page_is_blank_and_a_blank_page_is_detected(rendered, tmp_path):
     assert blank_pages(tmp_path / "blank.pdf") == [1]
 
 
-def test_figures_have_axis_labels_with_units_readable_in_the_pdf(rendered):
-    res, _, text = rendered
+def test_figures_have_axis_labels_with_units_and_are_drawn_once_as_the_png(rendered):
+    res, pdf, text = rendered
+    from pypdf import PdfReader
+
+    from labreduce.core.io import figure_png, png_size
+
     for name, fig in res.figures().items():
         assert figure_problems(fig) == [], name
-        for ax in fig.axes:
-            for label in (ax.get_xlabel(), ax.get_ylabel()):
-                assert flat(label) in flat(text), label  # figure text is PDF text, not outlines
+        w, h = png_size(figure_png(fig))
+        # the page shows the figure's own pixels (the PNG written beside the report), not a second drawing
+        images = [im for page in PdfReader(str(pdf)).pages for im in page.images]
+        assert any(im.image.size == (w, h) for im in images), name
         plt.close(fig)
     assert "names no unit" not in text and "has no label" not in text
 
@@ -132,9 +137,12 @@ def test_title_page_names_campaign_materials_dates_version_and_every_raw_file_ha
     from labreduce import __version__
 
     assert f"labreduce version {__version__}" in first
+    assert "2 file(s), listed with their SHA-256 in Table A1 of the appendix" in flat(first) or \
+        flat("2 file(s), listed with their SHA-256 in Table A1 of the appendix") in flat(first)
+    appendix = flat(text[text.rindex("Appendix"):])
     for f in files:
-        # path relative to the campaign's parent: the same text on every machine
-        assert f"{sha256(f)}  {camp.name}/demo/{f.name}" in first
+        # path relative to the campaign's parent: the same text on every machine; hashes in the appendix table
+        assert flat(f"{camp.name}/demo/{f.name}") in appendix and sha256(f) in appendix
 
 
 def test_methods_frame_lists_equations_with_thesis_numbers_and_every_setting(rendered):
@@ -246,7 +254,7 @@ def test_campaign_summary_tables_kernels_and_flags(tmp_path, campaign):
 
         assert flat(f"alpha_H_Kc2 = {fmt_number(p['value'])} ± {fmt_number(p['stderr'])}") in kern
         v = k["validity"]["X"]
-        assert flat(f"X: {fmt_number(v['min'])} to {fmt_number(v['max'])} J/m^2") in kern
+        assert flat(f"X: {fmt_number(v['min'])} to {fmt_number(v['max'])} J/m²") in kern  # one unit notation
     fl = flat(text[text.index("Flags across the campaign"):])
     for _, r in results:
         for f in r.flags:
@@ -293,15 +301,15 @@ def test_statistics_table_is_long_form_across_wide_and_long_summary_rows():
     assert list(df.columns) == ["experiment", "material", "condition", "n", "quantity", "value", "unit",
                                 "95 % interval"]
     long = df[df["experiment"] == "demo"].iloc[0]
-    assert long["quantity"] == "αH/K_c²" and long["unit"] == "m^2/J"
+    assert long["quantity"] == "αH/K_c²" and long["unit"] == "m²/J"  # pint's pretty format
     lo, hi = base.fit["slope_ci95"]
     from labreduce.reports import fmt_interval
 
     assert long["95 % interval"] == fmt_interval(lo, hi)
     w = df[df["experiment"] == "wide"].set_index("quantity")
-    assert set(w.index) == {"E", "porosity", "envelope_density"}  # None fields are left out
-    assert w.loc["E", "unit"] == "GPa" and w.loc["envelope_density", "unit"] == "kg/m^3"
-    assert w.loc["porosity", "unit"] is None and w.loc["E", "condition"] == "S1" and w.loc["E", "n"] == 3
+    assert set(w.index) == {"E", "porosity", "envelope density"}  # None fields are left out; labels, not keys
+    assert w.loc["E", "unit"] == "GPa" and w.loc["envelope density", "unit"] == "kg/m³"
+    assert w.loc["porosity", "unit"] == "-" and w.loc["E", "condition"] == "S1" and w.loc["E", "n"] == 3
 
 
 def test_render_result_report_for_results_that_are_not_experiment_kinds(tmp_path):

@@ -15,11 +15,11 @@ import pandas as pd
 
 from labreduce import __version__
 from labreduce.campaign.kernels import kernels_from_results
-from labreduce.core.format import fmt_interval, fmt_number, fmt_value
+from labreduce.core.format import fmt_interval, fmt_number, fmt_value, format_unit, label, split_unit_suffix
 from labreduce.core.io import atomic_path
-from labreduce.core.units import HEADER_UNITS
-from labreduce.reports import (Paragraph, Section, Table, format_date_range, new_pdf, render_kind_report,
-                               render_sections, result_date_range, result_materials, title_page)
+from labreduce.reports import (Paragraph, Section, Table, format_date_range, key_results, new_pdf,
+                               render_appendix, render_kind_report, render_sections, result_date_range,
+                               result_materials, title_page)
 from labreduce.reports.templates import fill, load_template, logo_path
 
 ID_COLUMNS = ("experiment", "kind", "sample", "material", "run", "id", "name")
@@ -32,11 +32,7 @@ _ROW_IDS = ("experiment", "kind", "material", "condition", "sample", "run", "id"
 
 def _split_unit(key: str) -> tuple[str, str]:
     """``"envelope_density_kg_m3"`` -> ``("envelope_density", "kg/m^3")`` by the header-suffix convention."""
-    parts = str(key).split("_")
-    for n in (2, 1):
-        if len(parts) > n and "_".join(parts[-n:]) in HEADER_UNITS:
-            return "_".join(parts[:-n]), HEADER_UNITS["_".join(parts[-n:])]
-    return str(key), ""
+    return split_unit_suffix(key)
 
 
 def _is_missing(v) -> bool:
@@ -66,14 +62,15 @@ def statistics_frame(results) -> pd.DataFrame:
             if "quantity" in r:
                 lo, hi = r.get("ci95_lo"), r.get("ci95_hi")
                 ci = fmt_interval(lo, hi) if not (_is_missing(lo) or _is_missing(hi)) else None
-                rows.append({**base, "quantity": r["quantity"], "value": r.get("value"),
-                             "unit": r.get("unit") or None, "95 % interval": ci})
+                rows.append({**base, "quantity": label(r["quantity"]), "value": r.get("value"),
+                             "unit": format_unit(r.get("unit")), "95 % interval": ci})
                 continue
             for k, v in r.items():
                 if k in _ROW_IDS or _is_missing(v):
                     continue
                 q, unit = _split_unit(k)
-                rows.append({**base, "quantity": q, "value": v, "unit": unit or None, "95 % interval": None})
+                rows.append({**base, "quantity": label(q), "value": v, "unit": format_unit(unit),
+                             "95 % interval": None})
     if not rows:
         return pd.DataFrame(columns=STAT_COLUMNS)
     df = pd.DataFrame(rows, columns=STAT_COLUMNS, dtype=object)  # object: n stays an integer beside None
@@ -93,7 +90,7 @@ def statistics_tables(df: pd.DataFrame, caption: str, max_columns: int = 10) -> 
     for n, ch in enumerate(chunks):
         part = df[ids + ch].astype(object).where(df[ids + ch].notna(), None)
         cap = caption if len(chunks) == 1 else f"{caption} (part {n + 1} of {len(chunks)})"
-        out.append(Table(cap, part))
+        out.append(Table(cap, part, placement="body"))  # the summary's main table stays in the body
     return out
 
 
@@ -128,8 +125,8 @@ def _param_text(name: str, p, se_from_cov=None) -> str:
     ci = p.get("ci95")
     if isinstance(ci, (list, tuple)) and len(ci) == 2:
         s += f" [{fmt_number(ci[0])}, {fmt_number(ci[1])}]"
-    unit = p.get("unit")
-    if unit and unit not in ("1", "-", "dimensionless"):
+    unit = format_unit(p.get("unit"))
+    if unit != "-":
         s += f" {unit}"
     return s
 
@@ -140,7 +137,7 @@ def _validity_text(v) -> str:
     parts = []
     for q, r in v.items():
         if isinstance(r, dict):
-            unit = f" {r['unit']}" if r.get("unit") and r.get("unit") not in ("1", "-") else ""
+            unit = "" if format_unit(r.get("unit")) == "-" else f" {format_unit(r.get('unit'))}"
             parts.append(f"{q}: {fmt_number(r.get('min'))} to {fmt_number(r.get('max'))}{unit}")
         else:
             parts.append(f"{q}: {fmt_value(r)}")
@@ -192,10 +189,26 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     tp = tpl["title_page"]
     title = fill(tp["title"], **ctx)
     pdf = new_pdf(title, tpl["document"]["footer"])
-    title_page(pdf, title, fill(tp["subtitle"], **ctx), files, [f"labreduce version {__version__}"],
+    mats = sorted({m for _, r in results for m in result_materials(r)})
+    dates = sorted(d for _, r in results for d in (result_date_range(r) or ()))
+    cover = ["Reduced: " + ", ".join(f"{k.name} ({len(r.files)} file(s))" for k, r in results),
+             f"Materials: {', '.join(mats) if mats else 'not recorded'}",
+             f"Data recorded: {format_date_range((dates[0], dates[-1]) if dates else None)}",
+             f"labreduce version {__version__}"]
+    title_page(pdf, title, fill(tp["subtitle"], **ctx), files, cover,
                root=campaign.parent, intro=fill(tp.get("intro", ""), **ctx), logo=logo_path(tpl),
                logo_width=float(tpl["document"].get("logo_width_mm", 30)), files_heading=tp["files_heading"],
                organisation=tpl["document"].get("organisation", ""))
+
+    keys = []
+    for k, r in results:
+        kr = key_results(r, limit=2)
+        if kr is not None:
+            keys += [{"experiment": k.name, **row} for row in kr.to_dict("records")]
+    if keys:
+        render_sections(pdf, [Section("Key results", [Table(
+            "Key results, the first two of each experiment (value ± half-width of the 95 % interval)",
+            pd.DataFrame(keys), placement="body")], new_page=False)])
 
     kinds = pd.DataFrame([{"experiment": k.name, "title": k.title, "folder": f"{k.dirname}/",
                            "files": len(r.files), "flags": len(r.flags),
@@ -214,7 +227,7 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
     ks = kernels if kernels is not None else load_kernels(out, results)
     if ks:
         sections.append(Section(t["title"], [Paragraph(t["intro"]),
-                                             Table(t["caption"], kernels_frame(ks))]))
+                                             Table(t["caption"], kernels_frame(ks), placement="body")]))
     else:
         sections.append(Section(t["title"], [Paragraph(t["none"])]))
 
@@ -223,10 +236,11 @@ def render_campaign_report(campaign: Path, results, dest: Path, *, out: Path | N
         df = pd.DataFrame([{"experiment": k, "kind": f.kind, "level": f.level, "where": f.where,
                             "message": f.message} for k, f in flags])
         sections.append(Section(t["title"], [Paragraph(fill(t["intro"], **ctx)),
-                                             Table(t["caption"], df)]))
+                                             Table(t["caption"], df, placement="body")]))
     else:
         sections.append(Section(t["title"], [Paragraph(t["none"])]))
     render_sections(pdf, sections)
+    render_appendix(pdf)
     with atomic_path(dest, suffix=".pdf") as tmp:
         pdf.output(str(tmp))
     return Path(dest)

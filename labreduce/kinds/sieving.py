@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from labreduce.readers.workbook import Column
+from labreduce.reports.figstyle import legend_below, readable_log_axis
 
 
 def feed_cut_columns() -> tuple[Column, Column, Column]:
@@ -26,6 +27,9 @@ def finish_schumann_axes(fig, ax, title: str, legend_fontsize: float):
     ax.set_ylabel("cumulative undersize [%]")
     ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=legend_fontsize)
+    readable_log_axis(ax.xaxis)
+    readable_log_axis(ax.yaxis)
+    # under the axes, off the data (beside them it would widen the figure past the page and shrink its text)
+    legend_below(ax, fontsize=legend_fontsize, ncol=2)
     fig.tight_layout()
     return fig
