@@ -69,6 +69,8 @@ def cutoff_sieve(feed_lo_um: float, series_um=DEFAULT_SIEVE_SERIES_UM, steps: in
     The thesis rule (Section 3.3; Ahmadian and Ghadiri 2007): "two sieve size cuts below the lower size of the
     feed particles". ``feed_lo_um`` must itself be an opening of the series.
     """
+    if not float(steps).is_integer() or steps < 1:  # 0 or fewer steps put the cut-off at or above the feed
+        raise ValueError(f"cutoff_steps must be a whole number of sieves >= 1, got {steps!r}")
     s = np.sort(np.asarray(series_um, dtype=float))
     idx = np.where(np.isclose(s, feed_lo_um, rtol=0, atol=1e-9))[0]
     if len(idx) == 0:

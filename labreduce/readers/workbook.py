@@ -149,8 +149,49 @@ def _check_zip(path: Path) -> None:
                          file=path, expected=f"at most {MAX_XLSX_UNCOMPRESSED / 1e6:.0f} MB uncompressed")
 
 
-def xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
-    """Rows of every sheet as (row_number, values), using cached values only."""
+class SheetRows(dict):
+    """What :func:`xlsx_sheets` returns: ``{title: [(row_number, values), ...]}`` plus, per title, the sheet's
+    state (``states``: ``visible``, ``hidden`` or ``veryHidden``) and its hidden row numbers (``hidden_rows``)."""
+
+    def __init__(self):
+        super().__init__()
+        self.states: dict[str, str] = {}
+        self.hidden_rows: dict[str, list[int]] = {}
+
+
+_ROW_TAG = re.compile(rb"<(?:[A-Za-z_][\w.-]*:)?row\b([^>]*)>")
+_ATTR = re.compile(rb"""\b(r|hidden)\s*=\s*["']([^"']*)["']""")
+
+
+def _hidden_rows(z: zipfile.ZipFile, member: str) -> list[int]:
+    """Row numbers marked ``hidden`` in a worksheet part, scanned in chunks (read-only openpyxl does not report
+    row properties, and a person reading the sheet does not see these rows)."""
+    out: list[int] = []
+    tail = b""
+    try:
+        f = z.open(member)
+    except KeyError:
+        return out
+    with f:
+        while True:
+            chunk = f.read(1 << 20)
+            buf = tail + chunk
+            last = buf.rfind(b"<")
+            scan, tail = (buf, b"") if not chunk else (buf[:last], buf[last:]) if last >= 0 else (buf, b"")
+            for m in _ROW_TAG.finditer(scan):
+                attrs = dict(_ATTR.findall(m.group(1)))
+                if attrs.get(b"hidden", b"").lower() in (b"1", b"true") and attrs.get(b"r", b"").isdigit():
+                    out.append(int(attrs[b"r"]))
+            if not chunk:
+                return out
+
+
+def xlsx_sheets(path: Path) -> SheetRows:
+    """Rows of every sheet as (row_number, values), using cached values only.
+
+    Every sheet is read to its real last row: the ``<dimension>`` a sheet declares is ignored (instrument and
+    export tools write stale ones, and openpyxl's read-only mode would stop at it).
+    """
     import openpyxl  # heavy optional dependency, loaded only when a workbook is read
 
     _check_zip(path)
@@ -159,10 +200,16 @@ def xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
     except Exception as e:  # openpyxl raises many types on damaged files
         raise InputError(f"cannot open workbook ({type(e).__name__}: {e})", file=path,
                          expected="an Excel 2007+ workbook") from None
-    out = {}
+    out = SheetRows()
     try:
         for ws in wb.worksheets:
             rows = []
+            out.states[ws.title] = getattr(ws, "sheet_state", "visible") or "visible"
+            member = getattr(ws, "_worksheet_path", None)
+            if member:
+                with zipfile.ZipFile(path) as z:
+                    out.hidden_rows[ws.title] = _hidden_rows(z, member.lstrip("/"))
+            ws.reset_dimensions()  # read to the real last row, whatever <dimension> says
             try:
                 for r, values in enumerate(ws.iter_rows(values_only=True), start=1):
                     if r > MAX_ROWS:
@@ -195,6 +242,7 @@ def _mark_uncached_formulas(path: Path, sheets: dict) -> None:
             rows = sheets.get(ws.title)
             if rows is None:
                 continue
+            ws.reset_dimensions()  # the same rows as xlsx_sheets read
             for (r, vals), raw in zip(rows, ws.iter_rows(values_only=True)):
                 for j, v in enumerate(vals):
                     if v is None and j < len(raw) and isinstance(raw[j], str) and raw[j].startswith("="):
@@ -382,6 +430,7 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
         seen[key] = i
     mapping = {}
     used = set()
+    converted: dict[str, str] = {}  # canonical header -> the header it was read from, in another unit
     for col in sheet.columns:
         idx = seen.get(col.header.lower())
         conv = (1.0, 0.0, None)
@@ -392,6 +441,7 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
                 f = _header_unit_factor(h, col)
                 if f is not None:
                     idx, conv = i, f
+                    converted[col.header] = h
                     flags.append(Flag("unit_converted", _where_text({**where, "column": h}),
                                       f"column '{h}' read in {f[2]} and converted to "
                                       f"{HEADER_UNITS.get(col.unit, col.unit)} ('{col.header}')", level="info"))
@@ -408,7 +458,7 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
     if extra:
         flags.append(Flag("ignored_columns", _where_text(where), "columns not in the template ignored: "
                           + ", ".join(extra), level="info"))
-    return mapping
+    return mapping, converted
 
 
 def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dict,
@@ -418,7 +468,7 @@ def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dic
         raise InputError("sheet is empty", expected="a header row " + ", ".join(c.header for c in sheet.columns),
                          **where)
     (hdr_row, header), data = rows[0], rows[1:]
-    mapping = _map_headers(header, sheet, {**where, "row": hdr_row}, flags)
+    mapping, converted = _map_headers(header, sheet, {**where, "row": hdr_row}, flags)
     records = []
     for r, vals in data:
         rec = {"_row": r}
@@ -441,6 +491,7 @@ def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dic
             rec[col.header] = val
         records.append(rec)
     df = pd.DataFrame.from_records(records, columns=["_row"] + [c.header for c in sheet.columns])
+    df.attrs["converted_from"] = converted
     if sheet.unique and len(df):
         key = list(sheet.unique)
         dup = df[df.duplicated(key, keep="first")]
@@ -483,6 +534,49 @@ def find_workbooks(path: str | Path, schema: WorkbookSchema, label: str | None =
     return files
 
 
+def _sheet_key(title: str) -> str:
+    """The name a person reads: case, surrounding and repeated blanks do not count (``'Runs '`` is ``runs``)."""
+    return re.sub(r"\s+", " ", str(title)).strip().lower()
+
+
+def _match_sheets(path: Path, sheets: SheetRows, schema: WorkbookSchema, flags: list[Flag]) -> dict[str, str]:
+    """Schema sheet name -> workbook sheet title.
+
+    Two sheets whose names differ only in case or blanks (a stale hidden copy ``'runs '`` beside ``runs``) are
+    refused naming both: which one holds the data cannot be told. A hidden sheet is never read in silence: one
+    the schema needs is refused, any other is ignored with a ``hidden_sheet`` flag. Hidden rows of a read sheet
+    are read and flagged (``hidden_rows``).
+    """
+    wanted = {_sheet_key(s.name): s.name for s in schema.sheets}
+    by_key: dict[str, list[str]] = {}
+    for title in sheets:
+        by_key.setdefault(_sheet_key(title), []).append(title)
+    out = {}
+    for key, titles in by_key.items():
+        hidden = [t for t in titles if sheets.states.get(t, "visible") != "visible"]
+        if len(titles) > 1 and key in wanted:
+            raise InputError("sheet names differ only in case or blanks: "
+                             + " and ".join(f"'{t}'" + (" (hidden)" if t in hidden else "") for t in titles),
+                             file=path, sheet=titles[0], expected="each sheet name once (delete or rename the "
+                             "stale copy)")
+        title = titles[0]
+        if key not in wanted:
+            if hidden:
+                flags.append(Flag("hidden_sheet", f"file {path}, sheet '{title}'", "hidden sheet ignored (not a "
+                                  "sheet of the template)", level="info"))
+            continue
+        if hidden:
+            raise InputError(f"sheet '{title}' is hidden ({sheets.states[title]}); a hidden sheet is never read",
+                             file=path, sheet=title, expected="the sheet made visible, or deleted")
+        rows = sheets.hidden_rows.get(title) or []
+        if rows:
+            shown = ", ".join(map(str, rows[:10])) + (f" and {len(rows) - 10} more" if len(rows) > 10 else "")
+            flags.append(Flag("hidden_rows", f"file {path}, sheet '{title}'", f"hidden rows read: {shown} (a "
+                              "person looking at the sheet does not see them)", level="warning"))
+        out[wanted[key]] = title
+    return out
+
+
 def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
     """Read and validate one data-entry workbook.
 
@@ -517,11 +611,7 @@ def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
         files = sorted(f for f, _ in raw.values())
     elif path.suffix.lower() in (".xlsx", ".xlsm"):
         sheets = xlsx_sheets(path)
-        lower = {k.strip().lower(): k for k in sheets}
-        for s in schema.sheets:
-            k = lower.get(s.name.lower())
-            if k is not None:
-                raw[s.name] = (path, sheets[k])
+        raw = {name: (path, sheets[k]) for name, k in _match_sheets(path, sheets, schema, flags).items()}
         files = [path]
     else:
         raise InputError("unsupported file type", file=path, expected="an .xlsx workbook or a folder of sheet CSVs")
@@ -545,6 +635,32 @@ def row_error(df: pd.DataFrame, i: int, column: str | None, message: str, **kw) 
     """An :class:`InputError` for row position ``i`` of a sheet DataFrame read by :func:`read_workbook`."""
     row = int(df["_row"].iloc[i]) if "_row" in df.columns else None
     return InputError(message, file=df.attrs.get("file"), sheet=df.attrs.get("sheet"), row=row, column=column, **kw)
+
+
+def check_recovery(df: pd.DataFrame, feed: str, parts: tuple[str, ...], max_loss: float = 0.5) -> None:
+    """Refuse a mass balance outside physical bounds: more than ``max_loss`` of ``feed`` not recovered in ``parts``.
+
+    A header unit that disagrees with the values by orders of magnitude (``m_feed_kg`` over a column of grams)
+    turns every row into a 99.9 % "loss"; the error names the column read in another unit when there is one (the
+    likely culprit), else ``feed``.
+    """
+    if not len(df):
+        return
+    f = df[feed].astype(float).to_numpy()
+    rec = sum(df[c].astype(float).to_numpy() for c in parts)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        loss = 1.0 - rec / f
+    bad = np.flatnonzero(np.isfinite(loss) & (loss > max_loss))
+    if not len(bad):
+        return
+    i = int(bad[0])
+    conv = df.attrs.get("converted_from") or {}
+    col = next((c for c in (feed, *parts) if c in conv), feed)
+    hint = (f" (column '{conv[col]}' was read in its header's unit: does the unit match the values?)"
+            if col in conv else "")
+    raise row_error(df, i, col, f"mass balance outside physical bounds: {loss[i]:.1%} of the feed not recovered "
+                    f"in {' + '.join(parts)}{hint}", expected=f"a loss of at most {max_loss:.0%} of {feed}",
+                    got=f"{feed} = {f[i]:.6g}, recovered {rec[i]:.6g}")
 
 
 def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:

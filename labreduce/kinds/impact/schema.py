@@ -16,7 +16,8 @@ from labreduce.core.errors import Flag, InputError
 from labreduce.fits.modelselect import SELECTION_DEFAULTS, selection_policy
 from labreduce.kinds.materials import load_materials
 from labreduce.kinds.sieving import feed_cut_columns
-from labreduce.readers.workbook import Column, Sheet, WorkbookSchema, find_workbooks, read_workbook
+from labreduce.readers.workbook import (Column, Sheet, WorkbookSchema, check_recovery, find_workbooks,
+                                        read_workbook)
 
 INSTRUCTIONS = """
 One row per test in sheet 'runs'. Masses in grams as weighed: m_feed_g fed, m_mother_g retained on the cut-off
@@ -32,6 +33,12 @@ R_star), fit_inclined (true|false).
 Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce reduce impact PATH
 """
 
+#: an impact test collects the mother particles and the debris of the whole feed (thesis losses are a few per
+#: cent): a larger loss is a unit or typing mistake, not a measurement
+MAX_LOSS_FRACTION = 0.5
+#: the smallest impact angle to the target plane: below it the particle grazes the plate (thesis angles 30-90°)
+MIN_ANGLE_DEG = 5.0
+
 SCHEMA = WorkbookSchema(
     kind="impact",
     instructions=INSTRUCTIONS,
@@ -46,7 +53,7 @@ SCHEMA = WorkbookSchema(
                    description="impact velocity (SPIT)"),
             Column("pressure", "barg", min=0, blank_ok=True, required=False, default=np.nan,
                    description="nozzle pressure (SIT)"),
-            Column("angle", "deg", min=0, min_exclusive=True, max=90, default=90.0, required=False,
+            Column("angle", "deg", min=MIN_ANGLE_DEG, max=90, default=90.0, required=False,
                    description="impact angle to the target plane, 90 = normal"),
             Column("impact_no", kind="int", min=1, default=1, required=False,
                    description="repeat count in a fatigue series"),
@@ -134,6 +141,8 @@ def read_settings_sheet(book) -> dict:
                              column="setting", expected="one of " + ", ".join(_SETTING_TYPES), got=key)
         try:
             out[key] = _SETTING_TYPES[key](r["value"])
+            if key == "cutoff_steps" and out[key] < 1:  # zero or negative steps put the cut-off at/above the feed
+                raise InputError("cutoff_steps must be at least 1", expected="a whole number of sieves >= 1")
             if key in SELECTION_DEFAULTS:  # checked here, where the row can still be named
                 selection_policy({key: out[key]})
         except InputError as e:
@@ -162,6 +171,8 @@ def read_impact(path: Path) -> ImpactSheets:
     """Read every impact workbook at ``path`` (a workbook, a CSV folder or a folder of them)."""
     path = Path(path)
     books = [read_workbook(f, SCHEMA) for f in find_workbooks(path, SCHEMA)]
+    for b in books:  # per workbook, while the sheet still knows which header was read in another unit
+        check_recovery(b["runs"], "m_feed_g", ("m_mother_g", "m_debris_g"), max_loss=MAX_LOSS_FRACTION)
     file_settings = {}
     for b in books:
         file_settings.update(read_settings_sheet(b))
