@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from conftest import RAW
-from labreduce.core.io import PARTIAL_TAG, atomic_path, remove_partials, safe_name, write_text
+from labreduce.core.io import PARTIAL_TAG, STAGING_TAG, atomic_path, remove_partials, safe_name, write_text
 
 
 def test_atomic_write_leaves_old_file_on_failure(tmp_path):
@@ -68,7 +68,7 @@ def test_killed_run_leaves_no_partial_output_and_rerun_cleans_up(tmp_path):
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
-        if (out / "impact").is_dir() and any((out / "impact").glob("*.png")):
+        if any(tmp_path.glob(f".out{STAGING_TAG}*/impact/*.png")):  # the run writes into a staging folder
             break
         time.sleep(0.05)
     if proc.poll() is None:
@@ -80,6 +80,7 @@ def test_killed_run_leaves_no_partial_output_and_rerun_cleans_up(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert not [p for p in out.rglob("*") if PARTIAL_TAG in p.name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["campaign", "out"]  # no staging folder, no lock left
     assert _check_complete(out) > 5
     assert (out / "impact_report.pdf").is_file()
 

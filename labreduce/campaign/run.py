@@ -5,6 +5,9 @@ PNG figures and ``summary.json``, plus ``<kind>_report.pdf``; at the top ``summa
 """
 from __future__ import annotations
 
+import os
+import signal
+import threading
 from pathlib import Path
 from typing import Callable
 
@@ -18,19 +21,26 @@ from labreduce import __version__  # noqa: E402
 from labreduce import kinds  # noqa: E402
 from labreduce.campaign.hooks import all_hooks  # noqa: E402
 from labreduce.core.errors import InputError  # noqa: E402
-from labreduce.core.io import remove_partials, safe_name, save_figure, sha256, write_csv, write_json  # noqa: E402
+from labreduce.core.io import (campaign_path, check_outside_inputs, folder_lock, is_output_folder,  # noqa: E402
+                               save_figure, sha256, staged_folder, unique_safe_names, write_csv, write_json)
 from labreduce.reports import render_kind_report  # noqa: E402
 
 
 def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
     """Write tables, figures, the JSON summary and (optionally) the PDF report of one reduced kind."""
     d = Path(out) / kind.dirname
+    # never into raw data: not the folder of any file read, whatever the path or link (``reduce --out``)
+    check_outside_inputs([out, d], list(getattr(result, "files", [])))
     d.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, df in result.tables().items():
-        written.append(write_csv(d / f"{safe_name(name)}.csv", df))
-    for name, fig in result.figures().items():
-        written.append(save_figure(fig, d / f"{safe_name(name)}.png"))
+    tables = result.tables()
+    names = unique_safe_names(tables)  # 'a/b' and 'a_b' do not overwrite each other
+    for name, df in tables.items():
+        written.append(write_csv(d / f"{names[name]}.csv", df))
+    figures = result.figures()
+    names = unique_safe_names(figures)
+    for name, fig in figures.items():
+        written.append(save_figure(fig, d / f"{names[name]}.png"))
         plt.close(fig)
     written.append(write_json(d / "summary.json", result.to_json()))
     if report:
@@ -41,24 +51,48 @@ def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
             "written": [Path(p).relative_to(out).as_posix() for p in written]}
 
 
+def _on_sigterm(signum, frame):
+    raise SystemExit(128 + signum)  # unwinds: the staging folder and the lock are removed, the old outputs stay
+
+
 def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {}, report: bool = True,
                  progress=None) -> dict:
     """Reduce every experiment folder of ``campaign`` that a registered kind recognises, write each kind's
-    outputs, then run the campaign hooks (:mod:`labreduce.campaign.hooks`) and write ``summary.json``."""
+    outputs, then run the campaign hooks (:mod:`labreduce.campaign.hooks`) and write ``summary.json``.
+
+    The run is written into a staging folder beside ``out`` and swapped in whole at the end, under a lock file
+    beside ``out``: a crash, SIGTERM or bad input leaves the previous outputs intact, and a second run on the same
+    ``out`` is refused (exit 2) naming the holder.
+    """
     campaign = Path(campaign)
     if not campaign.is_dir():
         raise InputError("campaign folder not found", file=campaign, expected="a folder with impact/, cyclone/, "
                          "jet/ ... sub-folders")
     out = Path(out)
-    if out.resolve() == campaign.resolve() or campaign.resolve() in out.resolve().parents:
-        raise InputError("the output folder may not be inside the campaign folder (raw data is never written)",
-                         file=out)
-    remove_partials(out)  # leftovers of a killed run; finished outputs are only ever replaced whole
+    if out.exists() and not out.is_dir():
+        raise InputError("--out is an existing file", file=out, expected="a folder (new, empty, or a previous "
+                         "labreduce output)")
+    check_outside_inputs([out], [campaign])
+    if not is_output_folder(out):
+        raise InputError("--out holds files that are not a labreduce run (the run replaces the folder whole)",
+                         file=out, expected="a new or empty folder, or the --out of a previous run")
     found = kinds.find_in_campaign(campaign)
     if not found:
         raise InputError("no experiment folder recognised in the campaign", file=campaign,
                          expected="one of the sub-folders " + ", ".join(
                              sorted({k.dirname + "/" for k in kinds.discover().values()})))
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
+    try:
+        with folder_lock(out), staged_folder(out) as staging:
+            summary = _run_into(campaign, staging, found, settings_for, report, progress)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+    return summary
+
+
+def _run_into(campaign: Path, out: Path, found, settings_for: Callable, report: bool, progress) -> dict:
     results = []
     entries = []
     it = progress(found, desc="reducing", unit="kind") if progress else found
@@ -66,13 +100,13 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
         res = kind.reduce(folder, **settings_for(kind))
         results.append((kind, res))
         entries.append(write_kind_outputs(kind, res, out, report=report))
-    summary = {"labreduce_version": __version__, "campaign": str(campaign),
+    summary = {"labreduce_version": __version__, "campaign": Path(os.path.abspath(campaign)).name,
                "experiments": entries,
-               "files": {str(p): sha256(p) for _, r in results for p in r.files if Path(p).is_file()}}
+               "files": {campaign_path(p, campaign): sha256(p) for _, r in results for p in r.files
+                         if Path(p).is_file()}}
     for hook in all_hooks():
         extra = hook(campaign, out, results, report=report)
         if extra:
             summary.update(extra)
     write_json(out / "summary.json", summary)
     return summary
-

@@ -10,11 +10,16 @@ import hashlib
 import json
 import os
 import re
+import shutil
+import socket
 import tempfile
+import time
 from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
+
+from labreduce.core.errors import InputError
 
 
 def sha256(path: str | Path) -> str:
@@ -139,3 +144,168 @@ def safe_name(text: str, default: str = "item") -> str:
     """Turn a sample or run name from a file into a safe file-name component (no path traversal)."""
     s = _SAFE.sub("_", str(text)).strip("._")
     return s[:80] or default
+
+
+def unique_safe_names(names) -> dict[str, str]:
+    """:func:`safe_name` of each name, made unique: names that only differ in characters a file name cannot
+    hold (``a/b`` and ``a_b``), or in case, would overwrite each other, so in a colliding group every name but the
+    first (sorted) that is already safe gets a short hash of the original (order-independent: reruns repeat)."""
+    names = list(dict.fromkeys(str(n) for n in names))
+    safe = {n: safe_name(n) for n in names}
+    groups: dict[str, list[str]] = {}
+    for n, s in safe.items():
+        groups.setdefault(s.lower(), []).append(n)  # case-insensitive file systems collide too
+    for members in groups.values():
+        if len(members) > 1:
+            keep = min((n for n in members if safe[n] == n), default=None)  # one name kept as it is
+            for n in members:
+                if n != keep:
+                    safe[n] = f"{safe[n][:72]}-{hashlib.sha256(n.encode()).hexdigest()[:7]}"
+    return safe
+
+
+def _real(p: str | Path) -> Path:
+    """The real path (symlinks of every existing part resolved), without requiring it to exist."""
+    return Path(os.path.realpath(Path(p).expanduser()))
+
+
+def _input_folder(p: str | Path) -> Path:
+    r = _real(p)
+    return r if r.is_dir() else r.parent
+
+
+def check_outside_inputs(destinations, inputs, what: str = "output folder") -> None:
+    """Refuse to write into an input: each destination folder, its real path taken (symlinks resolved), may not
+    be an input folder, lie inside one, or hold one (a swap or clean-up of the destination would touch raw data).
+
+    ``inputs`` are files or folders read; a file stands for the folder holding it.
+    """
+    folders = [_input_folder(i) for i in inputs if i is not None]
+    for d in destinations:
+        rd = _real(d)
+        for f in folders:
+            if rd == f or f in rd.parents:
+                raise InputError(f"the {what} is inside an input folder ({f}); raw data is never written",
+                                 file=d, expected="an output folder outside every input folder")
+            if rd in f.parents:
+                raise InputError(f"the {what} holds an input folder ({f}); raw data is never written",
+                                 file=d, expected="an output folder that holds no input")
+
+
+# ------------------------------------------------------------------------------------ whole-folder outputs
+
+LOCK_SUFFIX = ".labreduce.lock"
+STAGING_TAG = ".labreduce-staging-"
+OLD_TAG = ".labreduce-old-"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, owned by someone else
+        return True
+    return True
+
+
+def _lock_holder(lock: Path) -> dict:
+    try:
+        return json.loads(lock.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path) -> Iterator[Path]:
+    """Hold ``.<name>.labreduce.lock`` beside ``folder`` (created exclusively; it names pid, host and time).
+
+    A second holder gets an :class:`InputError` naming the first; a lock left by a dead process on this host
+    (``kill -9``) is taken over.
+    """
+    folder = _real(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    lock = folder.parent / f".{folder.name}{LOCK_SUFFIX}"
+    me = {"pid": os.getpid(), "host": socket.gethostname(),
+          "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    for attempt in (1, 2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            h = _lock_holder(lock)
+            stale = h.get("host") == me["host"] and isinstance(h.get("pid"), int) and not _pid_alive(h["pid"])
+            if stale and attempt == 1:
+                lock.unlink(missing_ok=True)
+                continue
+            raise InputError("the output folder is in use by another labreduce run", file=folder,
+                             expected=f"the other run to finish (or delete {lock} if it is dead)",
+                             got=f"pid {h.get('pid', '?')} on host {h.get('host', '?')} since "
+                                 f"{h.get('time', '?')}") from None
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(json.dumps(me) + "\n")
+        break
+    try:
+        yield lock
+    finally:
+        if _lock_holder(lock).get("pid") == me["pid"]:
+            lock.unlink(missing_ok=True)
+
+
+def _remove_tree(p: Path) -> None:
+    if p.is_symlink() or p.is_file():
+        p.unlink()
+    elif p.exists():
+        shutil.rmtree(p)  # never follows a symlink inside the tree
+
+
+def is_output_folder(folder: Path, marker: str = "summary.json") -> bool:
+    """An existing folder a swap may replace: empty, or holding a previous run's ``marker``."""
+    folder = Path(folder)
+    return not folder.exists() or (folder.is_dir() and (not any(folder.iterdir()) or (folder / marker).is_file()))
+
+
+@contextlib.contextmanager
+def staged_folder(folder: str | Path) -> Iterator[Path]:
+    """Yield a fresh staging folder beside ``folder``; on success swap it in for ``folder`` whole.
+
+    A crash, SIGTERM or an error leaves the previous ``folder`` as it was (the staging folder is removed, or,
+    after ``kill -9``, cleaned by the next run). Nothing is written through an existing file or link of
+    ``folder``: the staging folder is new, and the old tree is removed without following links.
+    """
+    folder = _real(folder)
+    parent = folder.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    for p in parent.glob(f".{folder.name}{STAGING_TAG}*"):  # leftovers of killed runs
+        pid = p.name.rsplit("-", 1)[-1]
+        if not (pid.isdigit() and _pid_alive(int(pid))):
+            _remove_tree(p)
+    olds = sorted(parent.glob(f".{folder.name}{OLD_TAG}*"))
+    if olds and not folder.exists():  # killed between the two renames of a swap: put the old outputs back
+        os.rename(olds[-1], folder)
+    for p in parent.glob(f".{folder.name}{OLD_TAG}*"):
+        _remove_tree(p)
+    staging = parent / f".{folder.name}{STAGING_TAG}{os.getpid()}"
+    _remove_tree(staging)
+    staging.mkdir()
+    try:
+        yield staging
+        old = parent / f".{folder.name}{OLD_TAG}{os.getpid()}"
+        if folder.exists() or folder.is_symlink():
+            os.rename(folder, old)
+        os.rename(staging, folder)
+        _remove_tree(old)
+    finally:
+        if staging.exists():
+            _remove_tree(staging)
+
+
+def campaign_path(p: str | Path, campaign: str | Path) -> str:
+    """A path recorded in an output: ``<campaign folder name>/<path inside it>`` for a file of the campaign, so
+    the same campaign gives the same outputs from any working folder or absolute path; other paths unchanged."""
+    ca = Path(os.path.abspath(campaign))
+    for pa, base in ((Path(os.path.abspath(p)), ca), (_real(p), _real(campaign))):
+        try:
+            return (Path(ca.name) / pa.relative_to(base)).as_posix()
+        except ValueError:
+            continue
+    return str(p)

@@ -1,0 +1,164 @@
+"""Issue 18, raw data and outputs: no write under an input folder whatever the path or link, a run swapped in
+whole under a lock, unique output names, paths recorded relative to the campaign."""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+
+import pytest
+
+from conftest import RAW, run_cli
+from labreduce.core.errors import InputError
+from labreduce.core.io import (LOCK_SUFFIX, STAGING_TAG, campaign_path, check_outside_inputs, folder_lock,
+                               staged_folder, unique_safe_names)
+
+
+def _dead_pid() -> int:
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()
+    return p.pid
+
+
+def test_an_output_inside_or_holding_an_input_is_refused(tmp_path):
+    raw = tmp_path / "raw"
+    (raw / "impact").mkdir(parents=True)
+    f = raw / "impact" / "a.xlsx"
+    f.write_bytes(b"x")
+    for bad in (raw, raw / "impact", raw / "impact" / "out", tmp_path):
+        with pytest.raises(InputError, match="raw data is never written"):
+            check_outside_inputs([bad], [f])
+    check_outside_inputs([tmp_path / "out"], [f])  # beside: fine
+
+
+def test_a_symlink_into_the_inputs_is_seen_through(tmp_path):
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "impact").symlink_to(raw, target_is_directory=True)
+    (tmp_path / "link_out").symlink_to(raw, target_is_directory=True)
+    for bad in (tmp_path / "out" / "impact", tmp_path / "link_out", tmp_path / "link_out" / "x"):
+        with pytest.raises(InputError, match="inside an input folder"):
+            check_outside_inputs([bad], [raw])
+
+
+def test_reduce_out_inside_the_campaign_is_refused_and_writes_nothing(tmp_path, capsys):
+    campaign = tmp_path / "c"
+    (campaign / "porosimetry").mkdir(parents=True)
+    for p in (RAW / "characterisation" / "porosimetry").iterdir():  # a small kind, copied
+        if p.is_file():
+            (campaign / "porosimetry" / p.name).write_bytes(p.read_bytes())
+    before = sorted(campaign.rglob("*"))
+    code, _, err = run_cli("reduce", "porosimetry", campaign / "porosimetry", "--out", campaign, capsys=capsys)
+    assert code == 2 and "raw data is never written" in err, err
+    assert sorted(campaign.rglob("*")) == before
+
+
+def test_a_locked_out_is_refused_naming_the_holder(tmp_path, capsys):
+    out = tmp_path / "out"
+    lock = tmp_path / f".out{LOCK_SUFFIX}"
+    lock.write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "time": "2026-01-01T00:00:00Z"}))
+    code, _, err = run_cli("run", RAW, "--out", out, capsys=capsys)
+    assert code == 2 and f"pid {os.getpid()}" in err and socket.gethostname() in err and "2026-01-01" in err, err
+    assert not out.exists() and lock.exists()
+
+
+def test_a_stale_lock_and_staging_of_a_dead_run_are_taken_over(tmp_path):
+    out = tmp_path / "out"
+    dead = _dead_pid()
+    (tmp_path / f".out{LOCK_SUFFIX}").write_text(json.dumps({"pid": dead, "host": socket.gethostname()}))
+    (tmp_path / f".out{STAGING_TAG}{dead}").mkdir()
+    with folder_lock(out) as lock, staged_folder(out) as st:
+        assert json.loads(lock.read_text())["pid"] == os.getpid()
+        (st / "summary.json").write_text("{}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_failed_run_leaves_the_previous_outputs_intact(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("old")
+    with pytest.raises(RuntimeError):
+        with folder_lock(out), staged_folder(out) as st:
+            (st / "summary.json").write_text("new")
+            raise RuntimeError("crash")
+    assert (out / "summary.json").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    with staged_folder(out) as st:
+        (st / "summary.json").write_text("new")
+    assert [p.name for p in out.iterdir()] == ["summary.json"] and (out / "summary.json").read_text() == "new"
+
+
+def test_a_link_inside_the_old_outputs_is_removed_not_followed(tmp_path):
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "raw.xlsx").write_text("raw")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    (out / "impact").symlink_to(victim, target_is_directory=True)
+    with staged_folder(out) as st:
+        (st / "impact").mkdir()
+        (st / "impact" / "runs.csv").write_text("new")
+    assert (victim / "raw.xlsx").read_text() == "raw"
+    assert not (out / "impact").is_symlink() and (out / "impact" / "runs.csv").read_text() == "new"
+
+
+def test_run_refuses_an_out_that_is_a_file_or_a_foreign_folder(tmp_path, capsys):
+    f = tmp_path / "f"
+    f.write_text("x")
+    code, _, err = run_cli("run", RAW, "--out", f, capsys=capsys)
+    assert code == 2 and "existing file" in err
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "thesis.docx").write_text("precious")
+    code, _, err = run_cli("run", RAW, "--out", home, capsys=capsys)
+    assert code == 2 and "not a labreduce run" in err and (home / "thesis.docx").read_text() == "precious"
+
+
+def test_output_names_from_sample_names_are_unique():
+    names = unique_safe_names(["a/b", "a_b", "A_B", "ok", "x y", "../etc"])
+    assert len(set(v.lower() for v in names.values())) == 6
+    assert names["ok"] == "ok" and names["x y"] == "x_y" and names["../etc"] == "etc"
+    assert [names[k] for k in ("a/b", "a_b", "A_B")].count("a_b") + [names["A_B"]].count("A_B") == 1
+    assert names["a/b"].startswith("a_b-") and "/" not in names["a/b"]
+    assert unique_safe_names(list(reversed(names))) == names  # order-independent: reruns repeat
+    assert unique_safe_names(["a_b", "a/b"])["a_b"] == "a_b"
+
+
+def test_paths_are_recorded_relative_to_the_campaign(tmp_path, monkeypatch):
+    c = tmp_path / "raw_data"
+    (c / "impact").mkdir(parents=True)
+    f = c / "impact" / "a.xlsx"
+    f.write_text("x")
+    assert campaign_path(f, c) == "raw_data/impact/a.xlsx"
+    monkeypatch.chdir(tmp_path)
+    assert campaign_path("raw_data/impact/a.xlsx", "raw_data") == "raw_data/impact/a.xlsx"
+    assert campaign_path(f, "raw_data") == "raw_data/impact/a.xlsx"
+    assert campaign_path("/elsewhere/b.csv", c) == "/elsewhere/b.csv"
+
+
+def test_sigterm_mid_run_leaves_the_previous_outputs_and_no_lock(tmp_path):
+    import signal
+
+    from labreduce.campaign.run import run_campaign
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("previous")
+    seen = []
+
+    def settings_for(kind):  # called inside the staging folder, before the first reduction
+        seen.append(sorted(p.name for p in tmp_path.iterdir()))
+        os.kill(os.getpid(), signal.SIGTERM)
+        return {}
+
+    with pytest.raises(SystemExit) as e:
+        run_campaign(RAW, out, settings_for=settings_for, report=False)
+    assert e.value.code == 128 + signal.SIGTERM
+    assert seen == [sorted([".out" + LOCK_SUFFIX, f".out{STAGING_TAG}{os.getpid()}", "out"])]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert (out / "summary.json").read_text() == "previous"
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL or callable(signal.getsignal(signal.SIGTERM))
