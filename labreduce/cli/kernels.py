@@ -18,7 +18,7 @@ from labreduce import kinds
 from labreduce.campaign.kernels import export_campaign
 from labreduce.cli.main import CommandError, emit, parse_set_options, progress
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
+from labreduce.core.units import Q_, check_quantity_string
 from labreduce.kernels import dump, load, thesis_kernels
 from labreduce.kernels.check import check, schema_problems
 from labreduce.kernels.format import read_document
@@ -129,7 +129,7 @@ def _parse_input(text: str):
     except ValueError:
         pass
     try:
-        return name, Q_(value)
+        return name, Q_(*check_quantity_string(value.strip("'\""), what=name))
     except Exception:
         raise InputError(f"cannot read the value of {name}", field=name, expected="a number (SI) or "
                          "'number unit'", got=value) from None

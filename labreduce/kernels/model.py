@@ -14,7 +14,7 @@ import numpy as np
 
 from labreduce import __version__
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
+from labreduce.core.units import Q_, check_unit_string
 from labreduce.kernels.check import Problem, check_kernel, errors
 from labreduce.kernels.evaluate import evaluate
 from labreduce.kernels.spec import FORMAT, SCHEMA_VERSION, KernelType
@@ -36,7 +36,7 @@ class Parameter:
     def quantity(self):
         """The value as a pint quantity."""
         u = unit_text(self.unit)
-        return Q_(self.value, "dimensionless" if u.lower() in DIMENSIONLESS_ALIASES else u)
+        return Q_(self.value, "dimensionless" if u.lower() in DIMENSIONLESS_ALIASES else check_unit_string(u))
 
     @property
     def si(self) -> float:

@@ -9,7 +9,7 @@ from typing import Mapping
 
 import numpy as np
 
-from labreduce.core.units import Q_
+from labreduce.core.units import Q_, check_unit_string
 
 DIMENSIONLESS_ALIASES = {"", "-", "1", "dimensionless", "none"}
 
@@ -27,7 +27,7 @@ def unit_factor(unit: str) -> float:
     u = unit_text(unit)
     if u.lower() in DIMENSIONLESS_ALIASES:
         return 1.0
-    q = Q_(1.0, u)
+    q = Q_(1.0, check_unit_string(u))  # the grammar first: pint evaluates unit strings as arithmetic
     if not q._is_multiplicative:
         raise ValueError(f"offset unit '{u}' not allowed for a parameter")
     return float(q.to_base_units().magnitude)
@@ -49,7 +49,7 @@ def parse_dimension(unit: str) -> dict:
     u = unit_text(unit)
     if u.lower() in DIMENSIONLESS_ALIASES:
         return {}
-    q = Q_(1.0, u)
+    q = Q_(1.0, check_unit_string(u))
     return {k: float(v) for k, v in dict(q.dimensionality).items() if v != 0}
 
 
@@ -57,7 +57,7 @@ def to_si(value: float, unit: str) -> float:
     u = unit_text(unit)
     if u.lower() in DIMENSIONLESS_ALIASES:
         return float(value)
-    q = Q_(1.0, u)
+    q = Q_(1.0, check_unit_string(u))
     if not q._is_multiplicative:  # degC and the like: let pint add the offset
         return float(Q_(value, u).to_base_units().magnitude)
     return float(scale_exact(float(value), float(q.to_base_units().magnitude)))

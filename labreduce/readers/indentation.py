@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.core.units import ureg
+from labreduce.core.units import check_unit_string, ureg
 from labreduce.readers import text as T
 from labreduce.readers.registry import register
 from labreduce.readers.workbook import xlsx_sheets
@@ -136,7 +136,7 @@ def split_header(header: str) -> tuple[str, str | None]:
 def _unit_or_none(text: str):
     t = _UNIT_ALIASES.get(text.strip().lower(), text.strip())
     try:
-        return ureg.Unit(t)
+        return ureg.Unit(check_unit_string(t))  # the grammar first: pint evaluates unit strings as arithmetic
     except Exception:
         return None
 

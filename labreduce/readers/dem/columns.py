@@ -5,7 +5,7 @@ import re
 from dataclasses import dataclass
 
 from labreduce.core.errors import InputError
-from labreduce.core.units import HEADER_UNITS, Q_
+from labreduce.core.units import HEADER_UNITS, Q_, check_unit_string
 
 DEFAULT_CHUNK_ROWS = 500_000
 
@@ -103,7 +103,7 @@ def _unit_factor(unit: str | None, fieldname: str, file, column) -> float:
     if unit.strip() in ("-", ""):
         return 1.0
     try:
-        q = Q_(1.0, unit.replace("µ", "u"))
+        q = Q_(1.0, check_unit_string(unit.replace("µ", "u")))
         return float(q.to(FIELD_SI[fieldname]).magnitude)
     except Exception:
         raise InputError(f"unit '{unit}' of column '{column}' cannot be read as a {fieldname} unit", file=file,

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
+from labreduce.core.units import Q_, check_quantity_string, check_unit_string
 
 
 COORDS = {"cartesian": ("x", "y", "z"), "cylindrical": ("r", "phi", "z")}
@@ -138,12 +138,12 @@ def read_toml_text(path: Path) -> str:
 def _length(v, unit: str, file, where: str) -> float:
     if isinstance(v, str):
         try:
-            return float(Q_(v.replace("µ", "u")).to("m").magnitude)
+            return float(Q_(*check_quantity_string(v.replace("µ", "u"))).to("m").magnitude)
         except Exception:
             raise InputError("not a length", file=file, field=where, expected="a number or '12 mm'", got=v) from None
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError("not a number", file=file, field=where, expected="a number", got=v)
-    return float(Q_(float(v), unit).to("m").magnitude)
+    return float(Q_(float(v), check_unit_string(unit)).to("m").magnitude)
 
 
 def load_regions(path: str | Path) -> RegionSet:
@@ -190,7 +190,7 @@ def load_regions(path: str | Path) -> RegionSet:
         raise InputError("unknown axis", file=path, field="axis", expected="x, y or z", got=axis)
     lu = doc.get("length_unit", "m")
     try:
-        Q_(1.0, lu).to("m")
+        Q_(1.0, check_unit_string(lu, what="length_unit")).to("m")
     except Exception:
         raise InputError("length_unit is not a length", file=path, field="length_unit", got=lu) from None
     origin = doc.get("origin", [0.0, 0.0, 0.0])
@@ -222,7 +222,7 @@ def load_regions(path: str | Path) -> RegionSet:
                 raise InputError("an interval needs [lo, hi]", file=path, field=f"{where}.{k}", got=v)
             if k == "phi":
                 lo, hi = (float(Q_(float(x), "deg").magnitude) if not isinstance(x, str)
-                          else float(Q_(x).to("deg").magnitude) for x in v)
+                          else float(Q_(*check_quantity_string(x)).to("deg").magnitude) for x in v)
                 if not (0 <= lo <= 360 and 0 <= hi <= 360) or lo == hi:
                     raise InputError("phi interval must lie in [0, 360] degrees and not be empty", file=path,
                                      field=f"{where}.phi", got=v)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
+from labreduce.core.units import Q_, check_quantity_string
 from labreduce.readers.dem.columns import FIELD_SI, TEXT_FIELDS
 from labreduce.readers.dem.regions import read_toml_text
 
@@ -42,7 +42,7 @@ def quantity(v, unit: str, file, where: str) -> float:
         if isinstance(v, bool):
             raise TypeError
         if isinstance(v, str):
-            return float(Q_(v.replace("µ", "u")).to(unit).magnitude)
+            return float(Q_(*check_quantity_string(v.replace("µ", "u"))).to(unit).magnitude)
         if isinstance(v, (int, float)):
             return float(v)
         raise TypeError
