@@ -68,3 +68,35 @@ def test_quantities_are_split_without_evaluation():
 def test_a_dem_column_unit_with_arithmetic_is_an_input_error():
     with time_limit(), pytest.raises(InputError):
         _unit_factor("(9**9**9)", next(iter(FIELD_SI)), "c.csv", "v [(9**9**9)]")
+
+
+def test_a_large_csv_is_streamed_and_stopped_at_the_row_limit(tmp_path, monkeypatch):
+    from labreduce.readers import workbook as W
+
+    p = tmp_path / "runs.csv"
+    body = "run_id;m_feed_g\n" + "".join(f"r{i};{i},5\n" for i in range(50))
+    p.write_text(body, encoding="utf-8")
+    whole = W._csv_rows(p)
+    monkeypatch.setattr(W, "STREAM_CSV_BYTES", 0)
+    assert W._csv_rows(p) == whole  # the streamed read gives the same rows
+    monkeypatch.setattr(W, "MAX_ROWS", 20)
+    with open(p, "ab") as f:  # past the limit: bytes a whole read would trip over first
+        f.write(b"\x00\x00" * 1000)
+    with pytest.raises(InputError, match="more than 20 rows"):
+        W._csv_rows(p)
+
+
+def test_deep_nesting_and_huge_integers_in_kernel_and_toml_files_are_input_errors(tmp_path):
+    from labreduce.kernels.format import load
+    from labreduce.readers.dem.regions import load_regions
+
+    for name, text in (("deep.json", "[" * 200_000), ("digits.json", '{"kernels": [' + "9" * 400 + "]}")):
+        (tmp_path / name).write_text(text)
+        with time_limit(), pytest.raises(InputError) as e:
+            load(tmp_path / name)
+        assert name in str(e.value)
+    for name, text in (("deep.toml", "a = " + "[" * 5000), ("digits.toml", "a = " + "9" * 400)):
+        (tmp_path / name).write_text(text)
+        with time_limit(), pytest.raises(InputError) as e:
+            load_regions(tmp_path / name)
+        assert name in str(e.value)

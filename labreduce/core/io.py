@@ -13,6 +13,7 @@ import re
 import shutil
 import socket
 import tempfile
+import tomllib
 import time
 from pathlib import Path
 from typing import Any, Iterator
@@ -309,3 +310,54 @@ def campaign_path(p: str | Path, campaign: str | Path) -> str:
         except ValueError:
             continue
     return str(p)
+
+
+# --------------------------------------------------------------------------------- bounded parsing of inputs
+
+MAX_INT_DIGITS = 30  # a measured or configured integer has a few digits; 400 of them is not a number of ours
+
+
+def _bounded_int(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        raise ValueError(f"an integer of {len(text.lstrip('-'))} digits")
+    return int(text)
+
+
+def loads_json_input(text: str, file=None, what: str = "JSON file"):
+    """``json.loads`` for an input file, with every failure an :class:`InputError` (exit 2): syntax, nesting too
+    deep for the parser (``[[[[...`` 200 000 deep), integers of more than :data:`MAX_INT_DIGITS` digits."""
+    try:
+        return json.loads(text, parse_int=_bounded_int)
+    except json.JSONDecodeError as e:
+        raise InputError(f"not valid JSON: {e.msg}", file=file, row=e.lineno, expected=f"a {what}") from None
+    except RecursionError:
+        raise InputError("JSON nested too deep", file=file, expected=f"a {what} (a few levels of objects and "
+                         "lists)") from None
+    except ValueError as e:
+        raise InputError(f"number out of range in JSON ({e})", file=file,
+                         expected=f"integers of at most {MAX_INT_DIGITS} digits") from None
+
+
+def loads_toml_input(text: str, file=None, what: str = "TOML file"):
+    """``tomllib.loads`` for an input file: a ``TOMLDecodeError`` is re-raised for the caller to locate; nesting
+    too deep for the parser, and integers of more than :data:`MAX_INT_DIGITS` digits, are InputErrors."""
+    try:
+        doc = tomllib.loads(text)
+    except RecursionError:
+        raise InputError("TOML nested too deep", file=file, expected=f"a {what} (a few levels of tables and "
+                         "arrays)") from None
+    _check_ints(doc, file)
+    return doc
+
+
+def _check_ints(obj, file, depth: int = 0) -> None:
+    if isinstance(obj, bool):
+        return
+    if isinstance(obj, int) and abs(obj) >= 10 ** MAX_INT_DIGITS:
+        raise InputError("integer out of range", file=file, expected=f"at most {MAX_INT_DIGITS} digits")
+    if isinstance(obj, dict):
+        for v in obj.values():
+            _check_ints(v, file, depth + 1)
+    elif isinstance(obj, list):
+        for v in obj:
+            _check_ints(v, file, depth + 1)

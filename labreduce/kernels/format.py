@@ -11,12 +11,11 @@ floats.
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from labreduce.core.errors import InputError
-from labreduce.core.io import write_json
+from labreduce.core.io import loads_json_input, write_json
 from labreduce.kernels.check import check, default_name, errors
 from labreduce.kernels.model import Kernel, KernelSet, utc_now
 
@@ -43,11 +42,7 @@ def read_document(path: str | Path) -> dict:
         raise InputError("kernel file not found", file=path) from None
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"cannot read kernel file: {e}", file=path) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON: {e.msg}", file=path, row=e.lineno, expected="a JSON kernel file") \
-            from None
+    return loads_json_input(text, file=path, what="JSON kernel file")  # depth and integer size bounded
 
 
 def load(path: str | Path) -> KernelSet:

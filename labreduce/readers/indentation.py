@@ -359,7 +359,7 @@ def read_indentation_file(path: str | Path, **limits) -> list[IndentCurve]:
             raise InputError("no sheet holds a load-displacement curve", file=path,
                              expected="sheets with 'Depth (nm)' and 'Load (mN)' columns")
         return out
-    raw = path.read_bytes()
+    raw = T.read_bytes(path)  # size-bounded
     if not raw.strip():
         raise InputError("file is empty", file=path, expected="a load-displacement export")
     return [curve_from_rows(_split_lines(_decode(raw, path)), file=path, **limits)]

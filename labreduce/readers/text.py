@@ -21,8 +21,18 @@ def existing(path) -> Path:
     return p
 
 
+#: an instrument text export (a PSD table, an indentation curve) is kilobytes to a few MB; a larger file is not
+#: one, and reading it whole would hold it (and its decoded text and rows) in memory several times over
+MAX_EXPORT_BYTES = 64 * 1024 * 1024
+
+
 def read_bytes(path) -> bytes:
-    return existing(path).read_bytes()
+    p = existing(path)
+    size = p.stat().st_size
+    if size > MAX_EXPORT_BYTES:
+        raise InputError(f"file of {size / 1e6:.0f} MB is too large for an instrument export; refused unread",
+                         file=p, expected=f"at most {MAX_EXPORT_BYTES / 1e6:.0f} MB")
+    return p.read_bytes()
 
 
 def decode(raw: bytes, file=None) -> tuple[str, str]:

@@ -12,6 +12,7 @@ external link is evaluated.
 """
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import math
@@ -256,7 +257,59 @@ def _decode(raw: bytes, path: Path) -> str:
                            expected="a text CSV in UTF-8, UTF-16 (with BOM) or cp1252")
 
 
+STREAM_CSV_BYTES = 32 * 1024 * 1024  # larger sheet CSVs are streamed: read row by row, stopped at MAX_ROWS
+
+
+def _stream_encoding(path: Path) -> str:
+    """The encoding of a large CSV, judged from its first MiB (BOM, else UTF-8 if the head is valid, else
+    cp1252; NUL bytes in a non-UTF-8 head mean binary)."""
+    with open(path, "rb") as f:
+        head = f.read(1 << 20)
+    if head.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return "utf-16"
+    if head.startswith(b"\xef\xbb\xbf"):
+        return "utf-8-sig"
+    try:
+        codecs.getincrementaldecoder("utf-8")().decode(head, final=False)
+        return "utf-8"
+    except UnicodeDecodeError:
+        pass
+    if b"\x00" in head[:4096]:
+        raise InputError("binary or UTF-16 text without a byte-order mark", file=path,
+                         expected="a text CSV in UTF-8, UTF-16 (with BOM) or cp1252")
+    return "cp1252"
+
+
+def _csv_rows_streamed(path: Path) -> list[tuple[int, list[Any]]]:
+    """:func:`_csv_rows` for a large file: never held whole in memory, refused as soon as it passes MAX_ROWS."""
+    enc = _stream_encoding(path)
+    rows = []
+    with open(path, encoding=enc, newline="") as fh:
+        sample = fh.read(8192)
+        try:
+            delim = csv.Sniffer().sniff(sample, delimiters=",;\t").delimiter
+        except csv.Error:
+            delim = ","
+        fh.seek(0)
+        reader = csv.reader(fh, delimiter=delim)
+        try:
+            for i, rec in enumerate(reader, start=1):
+                if i > MAX_ROWS:
+                    raise InputError(f"more than {MAX_ROWS} rows (read stopped there)", file=path,
+                                     expected=f"at most {MAX_ROWS} rows")
+                rows.append((reader.line_num, [c if c.strip() != "" else None for c in rec]))
+        except csv.Error as e:
+            raise InputError(f"malformed CSV ({e})", file=path, row=reader.line_num,
+                             expected="delimited text with balanced quotes") from None
+        except UnicodeDecodeError as e:
+            raise InputError(f"cannot decode text as {enc} ({e.reason})", file=path, row=reader.line_num + 1,
+                             expected="one encoding throughout: UTF-8, UTF-16 with BOM, or cp1252") from None
+    return rows
+
+
 def _csv_rows(path: Path) -> list[tuple[int, list[Any]]]:
+    if path.stat().st_size > STREAM_CSV_BYTES:
+        return _csv_rows_streamed(path)
     raw = path.read_bytes()
     if not raw.strip():
         raise InputError("file is empty", file=path, expected="a header row and data rows")

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import InputError
+from labreduce.core.io import loads_toml_input
 from labreduce.core.units import Q_, check_quantity_string, check_unit_string
 
 
@@ -170,7 +171,7 @@ def load_regions(path: str | Path) -> RegionSet:
     """
     path = Path(path)
     try:
-        doc = tomllib.loads(read_toml_text(path))
+        doc = loads_toml_input(read_toml_text(path), file=path, what="regions file")
     except FileNotFoundError:
         raise InputError("regions file not found", file=path) from None
     except tomllib.TOMLDecodeError as e:

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from labreduce.core.errors import InputError
+from labreduce.core.io import loads_toml_input
 from labreduce.core.units import Q_, check_quantity_string
 from labreduce.readers.dem.columns import FIELD_SI, TEXT_FIELDS
 from labreduce.readers.dem.regions import read_toml_text
@@ -60,7 +61,7 @@ def load_simulation_meta(folder: Path) -> SimulationMeta:
         return meta
     meta.file = str(path)
     try:
-        doc = tomllib.loads(read_toml_text(path))
+        doc = loads_toml_input(read_toml_text(path), file=path, what="simulation.toml")
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
         raise InputError(f"not valid TOML ({e})", file=path, row=int(m.group(1)) if m else None) from None
