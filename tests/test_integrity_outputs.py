@@ -162,3 +162,55 @@ def test_sigterm_mid_run_leaves_the_previous_outputs_and_no_lock(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert (out / "summary.json").read_text() == "previous"
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL or callable(signal.getsignal(signal.SIGTERM))
+
+
+ATTACKS = ['=HYPERLINK("http://x","y")', "+cmd|' /C calc'!A0", "@SUM(1)", "-2+3+cmd|' /C calc'!A0", "\tx", "\rx"]
+
+
+def test_csv_cells_that_a_spreadsheet_would_run_are_neutralised_and_numbers_stay_numbers(tmp_path):
+    import pandas as pd
+
+    from labreduce.core.io import write_csv
+
+    df = pd.DataFrame({"material": ["F-CLC", "-0.5", "-"] + ATTACKS, "value": [2.0, -3.0, 0.0] + [-1.5] * 6})
+    p = write_csv(tmp_path / "t.csv", df)
+    text = p.read_bytes().decode()
+    back = pd.read_csv(p, keep_default_na=False, dtype={"material": str})
+    assert list(back["material"][:3]) == ["F-CLC", "-0.5", "-"]  # plain numbers and a lone sign stay
+    assert list(back["material"][3:8]) == ["'" + a for a in ATTACKS[:5]]
+    assert "'\rx" in text  # (the csv module leaves a bare CR inside a field unquoted: checked in the text)
+    assert [float(v) for v in back["value"][:8]] == [2.0, -3.0, 0.0] + [-1.5] * 5  # negative numbers stay
+    assert ",-1.5\n" in text and ",'-1.5" not in text
+    assert "\n=" not in text and ",=" not in text and ",@" not in text and "\n+" not in text
+
+
+def test_xlsx_cells_are_written_as_text_never_as_formulas(tmp_path):
+    import openpyxl
+    import pandas as pd
+
+    from labreduce.readers.workbook import write_workbook
+
+    p = write_workbook(tmp_path / "w.xlsx", {"runs": pd.DataFrame({"run_id": ATTACKS, "v": [-1.0] * 6})})
+    ws = openpyxl.load_workbook(p)["runs"]
+    cells = [ws.cell(row=r, column=1) for r in range(2, 8)]
+    assert [c.data_type for c in cells] == ["s"] * 6  # no formula cell
+    assert [c.value for c in cells[:5]] == ["'" + a for a in ATTACKS[:5]] and cells[5].value.startswith("'")
+    assert [ws.cell(row=r, column=2).value for r in range(2, 8)] == [-1.0] * 6
+
+
+def test_campaign_paths_in_written_json_and_csv_are_relative(tmp_path):
+    import pandas as pd
+
+    from labreduce.core.io import paths_relative_to, write_csv, write_json
+
+    c = tmp_path / "raw_data"
+    f = c / "impact" / "a.xlsx"
+    with paths_relative_to(c):
+        write_json(tmp_path / "s.json", {"files": [str(f), f], str(f): 1, "other": "/etc/x"})
+        write_csv(tmp_path / "t.csv", pd.DataFrame({"_file": [str(f)], "n": [1]}))
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert doc == {"files": ["raw_data/impact/a.xlsx"] * 2, "raw_data/impact/a.xlsx": 1, "other": "/etc/x"}
+    assert "raw_data/impact/a.xlsx" in (tmp_path / "t.csv").read_text() and str(tmp_path) not in (
+        tmp_path / "t.csv").read_text()
+    write_json(tmp_path / "s2.json", {"f": str(f)})  # outside the context: unchanged
+    assert json.loads((tmp_path / "s2.json").read_text()) == {"f": str(f)}

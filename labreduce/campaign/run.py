@@ -22,6 +22,7 @@ from labreduce import kinds  # noqa: E402
 from labreduce.campaign.hooks import all_hooks  # noqa: E402
 from labreduce.core.errors import InputError  # noqa: E402
 from labreduce.core.io import (campaign_path, check_outside_inputs, folder_lock, is_output_folder,  # noqa: E402
+                               paths_relative_to,
                                save_figure, sha256, staged_folder, unique_safe_names, write_csv, write_json)
 from labreduce.reports import render_kind_report  # noqa: E402
 
@@ -84,7 +85,7 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
-        with folder_lock(out), staged_folder(out) as staging:
+        with folder_lock(out), staged_folder(out) as staging, paths_relative_to(campaign):
             summary = _run_into(campaign, staging, found, settings_for, report, progress)
     finally:
         if main_thread:

@@ -6,6 +6,7 @@ mid-way leaves no partial file. Nothing here ever writes next to an input.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import hashlib
 import json
 import os
@@ -95,10 +96,82 @@ def _json_default(o: Any):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+# ----------------------------------------------------------------------- portable paths, spreadsheet-safe cells
+
+_PATH_BASES: contextvars.ContextVar[tuple[tuple[str, str], ...]] = contextvars.ContextVar("path_bases", default=())
+
+
+@contextlib.contextmanager
+def paths_relative_to(campaign: str | Path) -> Iterator[None]:
+    """While active, every path string under ``campaign`` written by :func:`write_json` / :func:`write_csv` is
+    recorded as ``<campaign folder name>/...`` (the same campaign gives the same files from any folder)."""
+    name = Path(os.path.abspath(campaign)).name
+    bases = []
+    for b in (os.path.abspath(campaign), os.path.realpath(campaign)):
+        if b not in (x for x, _ in bases):
+            bases.append((b, name))
+    token = _PATH_BASES.set(tuple(bases))
+    try:
+        yield
+    finally:
+        _PATH_BASES.reset(token)
+
+
+def portable_path_text(text: str) -> str:
+    """``text`` with a leading campaign path made relative (see :func:`paths_relative_to`); else unchanged."""
+    for base, name in _PATH_BASES.get():
+        if text == base:
+            return name
+        if text.startswith(base + os.sep):
+            return name + "/" + text[len(base) + 1:].replace(os.sep, "/")
+    return text
+
+
+#: OWASP CSV injection: a cell starting with one of these is run as a formula by spreadsheet programs
+FORMULA_TRIGGERS = ("=", "+", "-", "@", "\t", "\r")
+_PLAIN_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
+
+
+def spreadsheet_safe(value: Any) -> Any:
+    """A cell value safe to open in a spreadsheet (OWASP rule): a *string* starting with ``=``, ``+``, ``-``,
+    ``@``, tab or CR gets a leading apostrophe, so it is shown as text and never run as a formula. Numbers
+    (negative ones too), strings that are plain numbers (``-0.5``) and a lone sign (``-``, the unit of a
+    dimensionless column: nothing follows it to run) are left as they are."""
+    if (isinstance(value, str) and value.startswith(FORMULA_TRIGGERS) and value not in ("-", "+")
+            and not _PLAIN_NUMBER.match(value)):
+        return "'" + value
+    return value
+
+
+def safe_table(df):
+    """A copy of DataFrame ``df`` for writing: every string cell :func:`spreadsheet_safe`, and campaign paths
+    portable (:func:`portable_path_text`). Numeric columns are untouched."""
+    out = None
+    bases = _PATH_BASES.get()
+    for c in df.columns:
+        col = df[c]
+        if col.dtype.kind in "biufcmM":  # numbers, booleans and dates are never neutralised
+            continue
+        new = col.map(lambda v: spreadsheet_safe(portable_path_text(v) if bases else v)
+                      if isinstance(v, str) else v)
+        if not new.equals(col):
+            if out is None:
+                out = df.copy()
+            out[c] = new
+    if any(isinstance(c, str) and spreadsheet_safe(c) != c for c in df.columns):
+        out = (df if out is None else out).rename(columns=lambda c: spreadsheet_safe(c) if isinstance(c, str)
+                                                  else c)
+    return df if out is None else out
+
+
 def clean_json(obj: Any) -> Any:
-    """Replace NaN/inf by None recursively so the JSON is standard (RFC 8259)."""
+    """Replace NaN/inf by None recursively so the JSON is standard (RFC 8259); campaign paths portable."""
+    if isinstance(obj, str):
+        return portable_path_text(obj) if _PATH_BASES.get() else obj
+    if isinstance(obj, Path):
+        return portable_path_text(str(obj)) if _PATH_BASES.get() else str(obj)
     if isinstance(obj, dict):
-        return {str(k): clean_json(v) for k, v in obj.items()}
+        return {clean_json(str(k)): clean_json(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [clean_json(v) for v in obj]
     if isinstance(obj, (float, np.floating)):
@@ -122,8 +195,8 @@ def write_json(dest: str | Path, obj: Any) -> Path:
 
 
 def write_csv(dest: str | Path, df) -> Path:
-    with atomic_path(dest) as tmp:
-        df.to_csv(tmp, index=False, lineterminator="\n", float_format="%.10g")
+    with atomic_path(dest) as tmp:  # string cells neutralised against formula injection (spreadsheet_safe)
+        safe_table(df).to_csv(tmp, index=False, lineterminator="\n", float_format="%.10g")
     return Path(dest)
 
 

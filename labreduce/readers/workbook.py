@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.core.io import atomic_path
+from labreduce.core.io import atomic_path, safe_table
 from labreduce.core.units import HEADER_UNITS, Q_
 from labreduce.readers import text as T
 
@@ -786,8 +786,8 @@ def write_workbook(dest: str | Path, sheets: dict[str, pd.DataFrame]) -> Path:
     bytes."""
     with atomic_path(dest, suffix=".xlsx") as tmp:
         with pd.ExcelWriter(tmp, engine="openpyxl") as xw:
-            for name, df in sheets.items():
-                df.to_excel(xw, sheet_name=name, index=False)
+            for name, df in sheets.items():  # string cells neutralised: openpyxl writes "=..." as a formula
+                safe_table(df).to_excel(xw, sheet_name=name, index=False)
             xw.book.properties.created = datetime(2020, 1, 1)
             xw.book.properties.modified = datetime(2020, 1, 1)
             xw.book.properties.creator = "labreduce"
