@@ -18,7 +18,7 @@ from labreduce.readers.indentation import _unit_or_none
 HOSTILE = ["(9**9**9)", "9**9**9 m", "m**999999", "((((((m))))))", "m+1", "1e308 m", "m" * 100, "__import__",
            "m; s", "2*m", "m**(1/2)", "s^9^9"]
 GOOD = ["m/s", "kg/m^3", "m^2/J", "1/s", "kg m/s^2", "kg*m**-1", "(kg m)/(s^2)", "um", "µm", "degC", "J/m²",
-        "kg/m³", "m⁻¹", "kg/(m*s)", "%", "mN", "nm"]
+        "kg/m³", "m⁻¹", "kg/(m*s)", "%", "mN", "nm", "kg*s^0.825806*m^-1.88709"]
 
 
 @contextmanager
@@ -100,3 +100,22 @@ def test_deep_nesting_and_huge_integers_in_kernel_and_toml_files_are_input_error
         with time_limit(), pytest.raises(InputError) as e:
             load_regions(tmp_path / name)
         assert name in str(e.value)
+
+
+def test_every_kernel_file_read_is_validated_against_the_schema_naming_the_field(tmp_path):
+    """``created`` of the wrong type passes the hand-written checks; only the JSON schema (jsonschema, a runtime
+    dependency) sees it, and reading the file refuses it naming the field."""
+    import json
+
+    from labreduce.kernels.format import dump, load
+    from labreduce.kernels.thesis import thesis_kernels
+
+    p = tmp_path / "k.json"
+    dump(thesis_kernels(), p)
+    load(p)  # the file as written is valid
+    doc = json.loads(p.read_text())
+    doc["created"] = 5
+    p.write_text(json.dumps(doc))
+    with pytest.raises(InputError) as e:
+        load(p)
+    assert "field 'created'" in str(e.value) and "schema" in str(e.value)

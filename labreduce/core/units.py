@@ -65,7 +65,7 @@ def convert(value, from_unit: str, to_unit: str) -> float:
 #   product  := power (("*" | "·" | " ") power)*
 #   power    := atom (("^" | "**") exponent | SUPERSCRIPT)?      (m^2, m**-1, m², m⁻¹)
 #   atom     := NAME | "1" | "(" unit ")"        (at most MAX_UNIT_DEPTH parentheses deep)
-#   exponent := an optional sign and a number of at most 2 digits (and 2 decimals), |exponent| <= MAX_UNIT_POWER
+#   exponent := an optional sign and a number of at most 2 digits (and 12 decimals), |exponent| <= MAX_UNIT_POWER
 #
 # NAME is a unit name with an optional prefix (letters, µ, Ω, °, %, and digits after the first letter: "m3" and
 # "um" are names pint then looks up). No other number, operator or character is accepted.
@@ -75,7 +75,7 @@ MAX_UNIT_DEPTH = 2
 MAX_UNIT_POWER = 12
 
 _UNIT_TOKEN = re.compile(r"\s*(?:(?P<name>[A-Za-zµμΩ°%][A-Za-z0-9_µμΩ°]*)|(?P<sup>⁻?[¹²³⁴⁵⁶⁷⁸⁹])"
-                         r"|(?P<num>[+-]?\d{1,2}(?:\.\d{1,2})?)|(?P<op>\*\*|[*/^()·]))")
+                         r"|(?P<num>[+-]?\d{1,2}(?:\.\d{1,12})?)|(?P<op>\*\*|[*/^()·]))")
 
 
 class _UnitGrammar:

@@ -6,6 +6,7 @@ validity ranges. Each finding is a :class:`Problem` naming the field.
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -115,6 +116,8 @@ def check(doc: Any) -> list[Problem]:
                 problems.append(Problem(f"kernels[{i}].name", f"duplicate kernel name '{name}' (also "
                                         f"kernels[{names[name]}])", expected="unique names", got=name))
             names.setdefault(name, i)
+    if not errors(problems):  # every kernel file read is validated against the shipped schema too (issue 18)
+        problems += schema_problems(doc)
     return problems
 
 
@@ -343,15 +346,17 @@ def write_schema(path: Path = SCHEMA_FILE) -> Path:
     return path
 
 
+@functools.lru_cache(maxsize=1)
+def _schema_validator():
+    import jsonschema  # a runtime dependency, loaded only when a kernel file is validated (import cost)
+
+    return jsonschema.Draft202012Validator(schema_document())
+
+
 def schema_problems(doc: Any) -> list[Problem]:
-    """Problems found by validating ``doc`` against the shipped JSON schema (empty when ``jsonschema`` is not
-    installed; :func:`check` covers everything the schema says and more)."""
-    try:
-        import jsonschema  # loaded only when a kernel file is validated
-    except ImportError:  # optional: the schema is for other people's tools
-        return []
-    schema = schema_document()
-    v = jsonschema.Draft202012Validator(schema)
+    """Problems found by validating ``doc`` against the shipped JSON schema, each naming its field (``jsonschema``
+    is a runtime dependency: every user's ``kernels check`` and every kernel file read is validated)."""
+    v = _schema_validator()
     out = []
     for e in sorted(v.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):
         path = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in e.absolute_path).lstrip(".") or "$"
