@@ -14,6 +14,8 @@ from typing import Callable
 import matplotlib
 
 matplotlib.use("Agg")
+# names from input files ('$x^{2$', a material called '$5 batch') are shown as typed: never parsed as math text
+matplotlib.rcParams["text.parse_math"] = False
 
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -29,6 +31,8 @@ from labreduce.reports import render_kind_report  # noqa: E402
 
 def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
     """Write tables, figures, the JSON summary and (optionally) the PDF report of one reduced kind."""
+    if Path(out).exists() and not Path(out).is_dir():
+        raise InputError("--out is an existing file", file=out, expected="a folder")
     d = Path(out) / kind.dirname
     # never into raw data: not the folder of any file read, whatever the path or link (``reduce --out``)
     check_outside_inputs([out, d], list(getattr(result, "files", [])))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import errno
 import hashlib
 import json
 import os
@@ -48,9 +49,29 @@ def remove_partials(folder: str | Path) -> list[Path]:
     return gone
 
 
+#: errors of the place written to, not of the program: reported as bad input (exit 2) naming the file
+WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR,
+                errno.ENAMETOOLONG, errno.EEXIST}
+
+
 @contextlib.contextmanager
 def atomic_path(dest: str | Path, suffix: str | None = None) -> Iterator[Path]:
-    """Yield a temporary path beside ``dest``; on success rename it onto ``dest`` (atomic on POSIX)."""
+    """Yield a temporary path beside ``dest``; on success rename it onto ``dest`` (atomic on POSIX).
+
+    A full disk, a read-only or forbidden folder, a folder where a file is meant: an :class:`InputError` naming
+    ``dest`` (and the temporary file is removed), never a traceback."""
+    try:
+        with _atomic_path(dest, suffix) as tmp:
+            yield tmp
+    except OSError as e:
+        if e.errno not in WRITE_ERRNOS:
+            raise
+        raise InputError(f"cannot write the output: {e.strerror}", file=dest,
+                         expected="a writable folder with free space") from None
+
+
+@contextlib.contextmanager
+def _atomic_path(dest: str | Path, suffix: str | None = None) -> Iterator[Path]:
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{PARTIAL_TAG}", suffix=suffix or dest.suffix or ".tmp",
@@ -206,6 +227,8 @@ def save_figure(fig, dest: str | Path) -> Path:
     fmt = dest.suffix.lstrip(".") or "png"
     meta = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
             "svg": {"Date": None, "Creator": None}}.get(fmt, {})
+    for t in fig.findobj(lambda a: hasattr(a, "set_parse_math")):  # '$...$' from a sample name is text, not math
+        t.set_parse_math(False)
     with atomic_path(dest) as tmp:
         fig.savefig(tmp, format=fmt, metadata=meta, dpi=150, bbox_inches="tight")
     return dest

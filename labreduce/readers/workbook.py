@@ -33,6 +33,8 @@ from labreduce.readers import text as T
 
 MAX_XLSX_UNCOMPRESSED = 200 * 1024 * 1024  # refuse zip bombs before openpyxl inflates them
 MAX_ROWS = 2_000_000
+MAX_MAGNITUDE = 1e30  # of any number in a data-entry sheet (template units: g, µm, m/s, Pa, ...)
+MAX_TEXT = 200  # characters of a text cell (a name, an id, a note): a 5000-character name is not one
 
 
 @dataclass(frozen=True)
@@ -368,6 +370,9 @@ def _parse_float(v: Any, col: Column, where: dict, flags: list[Flag]) -> float:
         raise InputError("unreadable cell", expected="a number", got=v, **where)
     if not math.isfinite(f):
         raise InputError("non-finite number", expected=f"a finite number{_unit_text(col)}", got=v, **where)
+    if abs(f) > MAX_MAGNITUDE:  # 1e308 overflows every product downstream; no lab number comes near
+        raise InputError("number beyond any physical range", expected=f"a magnitude below {MAX_MAGNITUDE:g}"
+                         f"{_unit_text(col)}", got=v, **where)
     return f
 
 
@@ -419,8 +424,11 @@ def _parse_cell(v: Any, col: Column, where: dict, flags: list[Flag]) -> Any:
         return ts
     # str
     s = str(v).strip()
-    if isinstance(v, float) and v == int(v):
+    if isinstance(v, float) and math.isfinite(v) and v == int(v):
         s = str(int(v))
+    if len(s) > MAX_TEXT:
+        raise InputError(f"text of {len(s)} characters", expected=f"at most {MAX_TEXT} characters", got=s[:40] + "...",
+                         **where)
     if col.choices:
         for c in col.choices:
             if s.lower() == str(c).lower():
@@ -514,6 +522,25 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
     return mapping, converted
 
 
+def _one_time_zone(records: list[dict], header: str, where: dict, flags: list[Flag]) -> None:
+    """Timestamps with a UTC offset (``+05:00``) are converted to UTC (offset dropped) when every timestamp of the
+    column has one; a column mixing them with plain local times is refused (the intervals would be wrong)."""
+    stamps = [(rec["_row"], rec[header]) for rec in records if isinstance(rec[header], pd.Timestamp)]
+    aware = [r for r, t in stamps if t.tzinfo is not None]
+    if not aware:
+        return
+    naive = [r for r, t in stamps if t.tzinfo is None]
+    if naive:
+        raise InputError("timestamps with and without a UTC offset in one column", row=aware[0], column=header,
+                         expected="every timestamp in one local time without offset, or every one with its offset",
+                         got=f"an offset in row {aware[0]}, none in row {naive[0]}", **where)
+    for rec in records:
+        if isinstance(rec[header], pd.Timestamp):
+            rec[header] = rec[header].tz_convert("UTC").tz_localize(None)
+    flags.append(Flag("timestamps_utc", _where_text({**where, "column": header}), "timestamps with UTC offsets "
+                      "converted to UTC", level="info"))
+
+
 def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dict,
                      flags: list[Flag]) -> pd.DataFrame:
     rows = [(r, vals) for r, vals in rows if any(v is not None and str(v).strip() != "" for v in vals)]
@@ -543,6 +570,9 @@ def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dic
             _check_bounds(val, col, cw)
             rec[col.header] = val
         records.append(rec)
+    for col in sheet.columns:
+        if col.kind == "datetime" and col.header in mapping:
+            _one_time_zone(records, col.header, where, flags)
     df = pd.DataFrame.from_records(records, columns=["_row"] + [c.header for c in sheet.columns])
     df.attrs["converted_from"] = converted
     if sheet.unique and len(df):
@@ -718,6 +748,8 @@ def check_recovery(df: pd.DataFrame, feed: str, parts: tuple[str, ...], max_loss
 
 def write_template(dest: str | Path, schema: WorkbookSchema) -> Path:
     """Write the blank data-entry workbook for ``schema``: an instructions sheet, then one sheet per table."""
+    if Path(dest).is_dir():
+        raise InputError("the output is an existing folder", file=dest, expected="a file name ending in .xlsx")
     import openpyxl  # heavy optional dependency, loaded only when a template is written
     from openpyxl.styles import Font, PatternFill
     from openpyxl.comments import Comment  # heavy: loaded only when a workbook is read

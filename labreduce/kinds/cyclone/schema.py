@@ -59,7 +59,7 @@ SCHEMA = WorkbookSchema(
             Column("test_id", kind="str", description="unique test identifier"),
             Column("material", kind="str", required=False, default="F-CLC", description="material name"),
             *feed_cut_columns(),
-            Column("gas_velocity", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False,
+            Column("gas_velocity", "m_s", min=0, min_exclusive=True, max=1_000.0, blank_ok=True, required=False,
                    default=np.nan, description="gas inlet velocity u_cyc,in; blank = gas flow / inlet area"),
             Column("solids_loading", min=0, min_exclusive=True, blank_ok=True, required=False, default=np.nan,
                    description="solids loading μ [kg solids/kg gas] (Eq 4-2); blank = computed from the flows"),

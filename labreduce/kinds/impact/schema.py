@@ -38,6 +38,9 @@ Each sheet may also be given as <sheet>.csv in a folder. Reduce with: labreduce 
 MAX_LOSS_FRACTION = 0.5
 #: the smallest impact angle to the target plane: below it the particle grazes the plate (thesis angles 30-90°)
 MIN_ANGLE_DEG = 5.0
+#: physical ceilings: no solid is denser than osmium (22.6 g/cm³); an attrition test stays far below 1 km/s
+MAX_DENSITY_KG_M3 = 25_000.0
+MAX_VELOCITY_M_S = 1_000.0
 
 SCHEMA = WorkbookSchema(
     kind="impact",
@@ -49,7 +52,7 @@ SCHEMA = WorkbookSchema(
             Column("washed", kind="bool", description="true if washed by wet sieving before the test"),
             Column("tester", kind="str", choices=("SPIT", "SIT"), description="SPIT or SIT (Scirocco)"),
             *feed_cut_columns(),
-            Column("velocity", "m_s", min=0, min_exclusive=True, blank_ok=True, required=False, default=np.nan,
+            Column("velocity", "m_s", min=0, min_exclusive=True, max=MAX_VELOCITY_M_S, blank_ok=True, required=False, default=np.nan,
                    description="impact velocity (SPIT)"),
             Column("pressure", "barg", min=0, blank_ok=True, required=False, default=np.nan,
                    description="nozzle pressure (SIT)"),
@@ -66,7 +69,8 @@ SCHEMA = WorkbookSchema(
                            "m_feed_g": 6.0, "m_mother_g": 5.95, "m_debris_g": 0.045},)),
         Sheet("materials", (
             Column("material", kind="str"),
-            Column("density", "kg_m3", min=0, min_exclusive=True, description="particle envelope density"),
+            Column("density", "kg_m3", min=0, min_exclusive=True, max=MAX_DENSITY_KG_M3,
+                   description="particle envelope density"),
         ), unique=("material",), required=False, example_rows=({"material": "F-CLC", "density_kg_m3": 3300},),
             description="envelope density per material; a material missing here takes the density measured in "
                         "the campaign's characterisation/ folder (porosimetry), with provenance"),
@@ -74,7 +78,7 @@ SCHEMA = WorkbookSchema(
             Column("feed_lo", "um", min=0, min_exclusive=True),
             Column("feed_hi", "um", min=0, min_exclusive=True),
             Column("pressure", "barg", min=0),
-            Column("velocity", "m_s", min=0, min_exclusive=True),
+            Column("velocity", "m_s", min=0, min_exclusive=True, max=MAX_VELOCITY_M_S),
         ), required=False, unique=("feed_lo_um", "feed_hi_um", "pressure_barg"),
             description="Scirocco particle velocity against nozzle pressure per feed cut (from the lab's "
                         "calibration, e.g. Ali et al. 2015)"),

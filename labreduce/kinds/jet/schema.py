@@ -48,7 +48,8 @@ WEIGHINGS_SHEET = Sheet("weighings", (
     Column("filter_mass", "g", min=0, min_exclusive=True, description="sleeve filter mass as weighed"),
     Column("phase", kind="str", choices=("porous", "jet"),
            description="condition during the interval ending here: porous (base only) or jet"),
-    Column("u_jet", "m_s", min=0, blank_ok=True, required=False, default=_NAN,
+    Column("u_jet", "m_s", min=0, max=1_000.0,  # physical ceiling (issue 18)
+           blank_ok=True, required=False, default=_NAN,
            description="jet (orifice) gas velocity, jet rows"),
     Column("d_or", "mm", min=0, blank_ok=True, required=False, default=_NAN,
            description="orifice diameter, jet rows"),
@@ -90,14 +91,15 @@ SETUP_SHEET = Sheet("setup", (
 
 MATERIALS_SHEET = Sheet("materials", (
     Column("material", kind="str"),
-    Column("density", "kg_m3", min=0, min_exclusive=True, description="particle envelope density"),
+    Column("density", "kg_m3", min=0, min_exclusive=True, max=25_000.0,  # denser than any solid (issue 18)
+           description="particle envelope density"),
     Column("alpha_H_Kc2", "m2_J", min=0, min_exclusive=True, blank_ok=True, required=False, default=_NAN,
            description="breakability index αH/K_c² (impact tests)"),
 ), unique=("material",), example_rows=({"material": "F-CLC", "density_kg_m3": 3300,
                                          "alpha_H_Kc2_m2_J": 2.69e-5},))
 
 FLUIDISATION_CURVE_SHEET = Sheet("fluidisation_curve", (
-    Column("u", "m_s", min=0, description="superficial velocity"),
+    Column("u", "m_s", min=0, max=1_000.0, description="superficial velocity"),
     Column("dp", "Pa", description="bed pressure drop ΔP₂"),
 ), required=False, description="porous base only, for u_mf")
 
