@@ -25,6 +25,10 @@ def save_rows(rows: dict[str, list[list]], dest: Path, hidden: tuple[str, ...] =
         ws = wb.create_sheet(name)
         for r in data:
             ws.append(r)
+        for row in ws.iter_rows():
+            for cell in row:
+                if isinstance(cell.value, str) and cell.value.startswith("="):
+                    cell.data_type = "s"  # text that looks like a formula (an injection attempt), not a formula
         if name in hidden:
             ws.sheet_state = "hidden"
         for r in (hidden_rows or {}).get(name, []):

@@ -214,3 +214,22 @@ def test_campaign_paths_in_written_json_and_csv_are_relative(tmp_path):
         tmp_path / "t.csv").read_text()
     write_json(tmp_path / "s2.json", {"f": str(f)})  # outside the context: unchanged
     assert json.loads((tmp_path / "s2.json").read_text()) == {"f": str(f)}
+
+
+def test_a_name_that_breaks_math_text_is_drawn_as_typed(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from labreduce.core.io import save_figure
+
+    fig, ax = plt.subplots()
+    ax.set_title("$x^{2$")
+    ax.plot([1, 2], [1, 100])
+    ax.set_yscale("log")  # its tick labels are math text: they still work when no name breaks
+    with pytest.raises(ValueError):
+        fig.savefig(tmp_path / "plain.png")  # what matplotlib does with it
+    p = save_figure(fig, tmp_path / "safe.png")
+    assert p.read_bytes().startswith(b"\x89PNG")
+    plt.close(fig)

@@ -14,8 +14,6 @@ from typing import Callable
 import matplotlib
 
 matplotlib.use("Agg")
-# names from input files ('$x^{2$', a material called '$5 batch') are shown as typed: never parsed as math text
-matplotlib.rcParams["text.parse_math"] = False
 
 import matplotlib.pyplot as plt  # noqa: E402
 

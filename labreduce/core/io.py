@@ -221,16 +221,31 @@ def write_csv(dest: str | Path, df) -> Path:
     return Path(dest)
 
 
+def savefig_text_safe(fig, target, **kw) -> None:
+    """``fig.savefig(target, **kw)``; when a name from an input file breaks matplotlib's math text (``'$x^{2$'``,
+    a material called ``$5 batch$``), draw again with every text shown as typed instead of failing."""
+    try:
+        fig.savefig(target, **kw)
+    except ValueError as e:  # mathtext raises ValueError on unparsable '$...$'
+        texts = fig.findobj(lambda a: hasattr(a, "set_parse_math"))
+        if not any("$" in str(t.get_text()) for t in texts) and "$" not in str(e) and "math" not in str(e).lower():
+            raise
+        for t in texts:
+            t.set_parse_math(False)
+        if hasattr(target, "seek"):
+            target.seek(0)
+            target.truncate()
+        fig.savefig(target, **kw)
+
+
 def save_figure(fig, dest: str | Path) -> Path:
     """Save a matplotlib figure atomically with fixed metadata (reruns give identical bytes)."""
     dest = Path(dest)
     fmt = dest.suffix.lstrip(".") or "png"
     meta = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
             "svg": {"Date": None, "Creator": None}}.get(fmt, {})
-    for t in fig.findobj(lambda a: hasattr(a, "set_parse_math")):  # '$...$' from a sample name is text, not math
-        t.set_parse_math(False)
     with atomic_path(dest) as tmp:
-        fig.savefig(tmp, format=fmt, metadata=meta, dpi=150, bbox_inches="tight")
+        savefig_text_safe(fig, tmp, format=fmt, metadata=meta, dpi=150, bbox_inches="tight")
     return dest
 
 

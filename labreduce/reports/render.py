@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt
 from labreduce import __version__
 from labreduce.core.document import Equation, Figure, Paragraph, Section, Table
 from labreduce.core.format import fmt_number
-from labreduce.core.io import sha256
+from labreduce.core.io import savefig_text_safe, sha256
 from labreduce.reports.checks import figure_problems
 from labreduce.reports.templates import fill
 
@@ -260,7 +260,7 @@ def _render_figure(pdf, f: Figure) -> None:
     # text stays text (svg.fonttype "none"): a reader can search and copy axis labels, and fpdf2 parses the SVG
     # several times faster than with every glyph as a path
     with matplotlib.rc_context({"svg.hashsalt": "labreduce", "svg.fonttype": "none"}):
-        f.fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None}, bbox_inches="tight")
+        savefig_text_safe(f.fig, buf, format="svg", metadata={"Date": None, "Creator": None}, bbox_inches="tight")
     plt.close(f.fig)
     svg = _svg_fonts(buf.getvalue().decode("utf-8"))
     _ensure_fonts(pdf, svg)
