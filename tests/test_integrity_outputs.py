@@ -233,3 +233,18 @@ def test_a_name_that_breaks_math_text_is_drawn_as_typed(tmp_path):
     p = save_figure(fig, tmp_path / "safe.png")
     assert p.read_bytes().startswith(b"\x89PNG")
     plt.close(fig)
+
+
+def test_math_text_in_a_material_name_gives_figures_and_a_report(tmp_path, capsys):
+    from integrity_helpers import save_rows, sheet_rows
+
+    rows = sheet_rows()
+    rows["runs"] = rows["runs"][:13]
+    for sheet in ("runs", "materials"):
+        j = rows[sheet][0].index("material")
+        for r in rows[sheet][1:]:
+            r[j] = "$x^{2$"
+    p = save_rows(rows, tmp_path / "in" / "math.xlsx")
+    code, _, err = run_cli("reduce", "impact", p, "--out", tmp_path / "out", capsys=capsys)
+    assert code == 0, err
+    assert (tmp_path / "out" / "impact_report.pdf").is_file() and any((tmp_path / "out").rglob("*.png"))

@@ -27,6 +27,26 @@ from labreduce.core.io import (campaign_path, check_outside_inputs, folder_lock,
 from labreduce.reports import render_kind_report  # noqa: E402
 
 
+def _is_math_text_error(e: Exception) -> bool:
+    """matplotlib's math text parser (pyparsing) failing on a '$...$' that came from a name in an input file."""
+    chain = [e, e.__cause__, e.__context__]
+    return any(x is not None and (type(x).__module__.startswith("pyparsing") or "mathtext" in type(x).__module__)
+               for x in chain) or (isinstance(e, ValueError) and "$" in str(e))
+
+
+def _plain_text_retry(make):
+    """``make()``; if a name breaks matplotlib's math text (``'$x^{2$'`` as a material), make it again with every
+    text of the new figures shown as typed (``text.parse_math`` off while they are built)."""
+    try:
+        return make()
+    except Exception as e:
+        if not _is_math_text_error(e):
+            raise
+        plt.close("all")
+        with matplotlib.rc_context({"text.parse_math": False}):
+            return make()
+
+
 def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
     """Write tables, figures, the JSON summary and (optionally) the PDF report of one reduced kind."""
     if Path(out).exists() and not Path(out).is_dir():
@@ -40,14 +60,15 @@ def write_kind_outputs(kind, result, out: Path, report: bool = True) -> dict:
     names = unique_safe_names(tables)  # 'a/b' and 'a_b' do not overwrite each other
     for name, df in tables.items():
         written.append(write_csv(d / f"{names[name]}.csv", df))
-    figures = result.figures()
+    figures = _plain_text_retry(result.figures)
     names = unique_safe_names(figures)
     for name, fig in figures.items():
         written.append(save_figure(fig, d / f"{names[name]}.png"))
         plt.close(fig)
     written.append(write_json(d / "summary.json", result.to_json()))
     if report:
-        written.append(render_kind_report(kind, result, Path(out) / f"{kind.name}_report.pdf"))
+        pdf = Path(out) / f"{kind.name}_report.pdf"
+        written.append(_plain_text_retry(lambda: render_kind_report(kind, result, pdf)))
     # paths relative to the output folder, so the summary is the same wherever the outputs are written
     return {"kind": kind.name, "n_files": len(result.files), "n_flags": len(result.flags),
             "outputs": d.relative_to(out).as_posix(),
