@@ -151,6 +151,13 @@ def dem_cases():
     (d / "simulation.toml").write_text(sim)
     case(d, ["reduce", "dem", "{path}", "--regions", "{here}/dem/regions.toml"], contains=["unit"],
          note="pint would evaluate 9**9**9 for ever")
+    d = OUT / "dem" / "name_5000_chars"
+    shutil.copytree(ref, d)
+    text = (ref / "simulation.toml").read_text()
+    assert 'name = "u20_mu0.1_d377"' in text
+    (d / "simulation.toml").write_text(text.replace('name = "u20_mu0.1_d377"', 'name = "' + "N" * 5000 + '"'))
+    case(d, ["reduce", "dem", "{path}", "--regions", "{here}/dem/regions.toml"], contains=["5000 characters"],
+         note="a 5000-character name broke the PDF layout")
     d = OUT / "dem" / "toml_nested_5000"
     shutil.copytree(ref, d)
     (d / "simulation.toml").write_text((ref / "simulation.toml").read_text() + "deep = " + "[" * 5000 + "\n")

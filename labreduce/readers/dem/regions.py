@@ -125,6 +125,9 @@ def check_overlaps(regions: list[Region], file) -> None:
                                  "(intervals are half-open [lo, hi))")
 
 
+MAX_NAME = 200  # characters of a simulation or region name
+
+
 def read_toml_text(path: Path) -> str:
     """A TOML file's text; TOML is UTF-8 by definition, anything else is refused with the byte offset."""
     data = path.read_bytes()
@@ -209,6 +212,9 @@ def load_regions(path: str | Path) -> RegionSet:
         if name is None or str(name).strip() == "":
             raise InputError("region without a name", file=path, field=where, expected="name = \"1\"")
         name = str(name).strip()
+        if len(name) > MAX_NAME:  # a name is a label in tables and reports, not a document
+            raise InputError(f"region name of {len(name)} characters", file=path, field=f"{where}.name",
+                             expected=f"at most {MAX_NAME} characters", got=name[:40] + "...")
         if name in seen:
             raise InputError("duplicate region name", file=path, field=f"{where}.name", got=name)
         seen.add(name)

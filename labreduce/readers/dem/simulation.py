@@ -10,7 +10,7 @@ from labreduce.core.errors import InputError
 from labreduce.core.io import loads_toml_input
 from labreduce.core.units import Q_, check_quantity_string
 from labreduce.readers.dem.columns import FIELD_SI, TEXT_FIELDS
-from labreduce.readers.dem.regions import read_toml_text
+from labreduce.readers.dem.regions import MAX_NAME, read_toml_text
 
 
 @dataclass
@@ -67,6 +67,9 @@ def load_simulation_meta(folder: Path) -> SimulationMeta:
         raise InputError(f"not valid TOML ({e})", file=path, row=int(m.group(1)) if m else None) from None
     for k, v in doc.items():
         if k == "name":
+            if len(str(v)) > MAX_NAME:  # a name is a label in tables and reports, not a document
+                raise InputError(f"name of {len(str(v))} characters", file=path, field="name",
+                                 expected=f"at most {MAX_NAME} characters", got=str(v)[:40] + "...")
             meta.name = str(v)
         elif k in _META_UNITS:
             val = quantity(v, _META_UNITS[k], path, k)
