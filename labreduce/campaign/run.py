@@ -96,7 +96,7 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
     if out.exists() and not out.is_dir():
         raise InputError("--out is an existing file", file=out, expected="a folder (new, empty, or a previous "
                          "labreduce output)")
-    check_outside_inputs([out], [campaign])
+    check_outside_inputs([out], [campaign], inputs_are="the campaign")
     if not is_output_folder(out):
         raise InputError("--out holds files that are not a labreduce run (the run replaces the folder whole)",
                          file=out, expected="a new or empty folder, or the --out of a previous run")

@@ -286,7 +286,8 @@ def _input_folder(p: str | Path) -> Path:
     return r if r.is_dir() else r.parent
 
 
-def check_outside_inputs(destinations, inputs, what: str = "output folder") -> None:
+def check_outside_inputs(destinations, inputs, what: str = "output folder",
+                         inputs_are: str = "an input folder") -> None:
     """Refuse to write into an input: each destination folder, its real path taken (symlinks resolved), may not
     be an input folder, lie inside one, or hold one (a swap or clean-up of the destination would touch raw data).
 
@@ -297,10 +298,10 @@ def check_outside_inputs(destinations, inputs, what: str = "output folder") -> N
         rd = _real(d)
         for f in folders:
             if rd == f or f in rd.parents:
-                raise InputError(f"the {what} is inside an input folder ({f}); raw data is never written",
+                raise InputError(f"the {what} is inside {inputs_are} ({f}); raw data is never written",
                                  file=d, expected="an output folder outside every input folder")
             if rd in f.parents:
-                raise InputError(f"the {what} holds an input folder ({f}); raw data is never written",
+                raise InputError(f"the {what} holds {inputs_are} ({f}); raw data is never written",
                                  file=d, expected="an output folder that holds no input")
 
 
