@@ -141,12 +141,12 @@ def test_labreduce_run_writes_reports_kernels_json(tmp_path):
     assert main(["run", str(campaign), "--out", str(out), "--no-report"]) == 0
     ks = K.load(out / "kernels.json")
     assert {k.material for k in ks.of_type("single_particle")} >= {"F-CLC"}
-    assert ks.provenance["campaign"] == str(campaign)
+    assert ks.provenance["campaign"] == "campaign"  # campaign paths are recorded relative (issue 18)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["kernels"]["path"] == "kernels.json" and summary["kernels"]["n"] == len(ks)  # relative to --out
     for k in ks:
         for r in k.provenance["raw_files"]:
-            assert r["sha256"] == sha256(r["path"])
+            assert r["sha256"] == sha256(campaign.parent / r["path"])  # "<campaign>/impact/..."
 
 
 def test_campaign_materials_travel_with_the_kernels():
