@@ -154,7 +154,7 @@ def _parse_input(text: str):
     except ValueError:
         pass
     try:
-        return name, UNITS.Q_(value)
+        return name, UNITS.Q_(*UNITS.check_quantity_string(value.strip("'\""), what=name))
     except Exception:
         raise InputError(f"cannot read the value of {name}", field=name, expected="a number (SI) or "
                          "'number unit'", got=value) from None

@@ -26,13 +26,17 @@ import numpy as np
 import pandas as pd
 
 from labreduce.core.errors import Flag, InputError
-from labreduce.core.io import atomic_path
+from labreduce.core.io import atomic_path, safe_table
 from labreduce.core.names import closest, did_you_mean
 from labreduce.core.units import HEADER_UNITS, Q_
 from labreduce.readers import text as T
+from labreduce.readers.sheets import SheetRows, csv_rows_streamed, hidden_rows, match_sheets
 
 MAX_XLSX_UNCOMPRESSED = 200 * 1024 * 1024  # refuse zip bombs before openpyxl inflates them
 MAX_ROWS = 2_000_000
+MAX_MAGNITUDE = 1e30  # of any number in a data-entry sheet (template units: g, µm, m/s, Pa, ...)
+STREAM_CSV_BYTES = 32 * 1024 * 1024  # larger sheet CSVs are streamed (readers.sheets), stopped at MAX_ROWS
+MAX_TEXT = 200  # characters of a text cell (a name, an id, a note): a 5000-character name is not one
 
 
 @dataclass(frozen=True)
@@ -150,8 +154,12 @@ def _check_zip(path: Path) -> None:
                          file=path, expected=f"at most {MAX_XLSX_UNCOMPRESSED / 1e6:.0f} MB uncompressed")
 
 
-def xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
-    """Rows of every sheet as (row_number, values), using cached values only."""
+def xlsx_sheets(path: Path) -> SheetRows:
+    """Rows of every sheet as (row_number, values), using cached values only.
+
+    Every sheet is read to its real last row: the ``<dimension>`` a sheet declares is ignored (instrument and
+    export tools write stale ones, and openpyxl's read-only mode would stop at it).
+    """
     import openpyxl  # heavy optional dependency, loaded only when a workbook is read
 
     _check_zip(path)
@@ -160,10 +168,16 @@ def xlsx_sheets(path: Path) -> dict[str, list[tuple[int, list[Any]]]]:
     except Exception as e:  # openpyxl raises many types on damaged files
         raise InputError(f"cannot open workbook ({type(e).__name__}: {e})", file=path,
                          expected="an Excel 2007+ workbook") from None
-    out = {}
+    out = SheetRows()
     try:
         for ws in wb.worksheets:
             rows = []
+            out.states[ws.title] = getattr(ws, "sheet_state", "visible") or "visible"
+            member = getattr(ws, "_worksheet_path", None)
+            if member:
+                with zipfile.ZipFile(path) as z:
+                    out.hidden_rows[ws.title] = hidden_rows(z, member.lstrip("/"))
+            ws.reset_dimensions()  # read to the real last row, whatever <dimension> says
             try:
                 for r, values in enumerate(ws.iter_rows(values_only=True), start=1):
                     if r > MAX_ROWS:
@@ -196,6 +210,7 @@ def _mark_uncached_formulas(path: Path, sheets: dict) -> None:
             rows = sheets.get(ws.title)
             if rows is None:
                 continue
+            ws.reset_dimensions()  # the same rows as xlsx_sheets read
             for (r, vals), raw in zip(rows, ws.iter_rows(values_only=True)):
                 for j, v in enumerate(vals):
                     if v is None and j < len(raw) and isinstance(raw[j], str) and raw[j].startswith("="):
@@ -210,6 +225,8 @@ def _decode(raw: bytes, path: Path) -> str:
 
 
 def _csv_rows(path: Path) -> list[tuple[int, list[Any]]]:
+    if path.stat().st_size > STREAM_CSV_BYTES:
+        return csv_rows_streamed(path, MAX_ROWS)
     raw = path.read_bytes()
     if not raw.strip():
         raise InputError("file is empty", file=path, expected="a header row and data rows")
@@ -268,6 +285,9 @@ def _parse_float(v: Any, col: Column, where: dict, flags: list[Flag]) -> float:
         raise InputError("unreadable cell", expected="a number", got=v, **where)
     if not math.isfinite(f):
         raise InputError("non-finite number", expected=f"a finite number{_unit_text(col)}", got=v, **where)
+    if abs(f) > MAX_MAGNITUDE:  # 1e308 overflows every product downstream; no lab number comes near
+        raise InputError("number beyond any physical range", expected=f"a magnitude below {MAX_MAGNITUDE:g}"
+                         f"{_unit_text(col)}", got=v, **where)
     return f
 
 
@@ -319,8 +339,11 @@ def _parse_cell(v: Any, col: Column, where: dict, flags: list[Flag]) -> Any:
         return ts
     # str
     s = str(v).strip()
-    if isinstance(v, float) and v == int(v):
+    if isinstance(v, float) and math.isfinite(v) and v == int(v):
         s = str(int(v))
+    if len(s) > MAX_TEXT:
+        raise InputError(f"text of {len(s)} characters", expected=f"at most {MAX_TEXT} characters", got=s[:40] + "...",
+                         **where)
     if col.choices:
         for c in col.choices:
             if s.lower() == str(c).lower():
@@ -383,6 +406,7 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
         seen[key] = i
     mapping = {}
     used = set()
+    converted: dict[str, str] = {}  # canonical header -> the header it was read from, in another unit
     for col in sheet.columns:
         idx = seen.get(col.header.lower())
         conv = (1.0, 0.0, None)
@@ -393,6 +417,7 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
                 f = _header_unit_factor(h, col)
                 if f is not None:
                     idx, conv = i, f
+                    converted[col.header] = h
                     flags.append(Flag("unit_converted", _where_text({**where, "column": h}),
                                       f"column '{h}' read in {f[2]} and converted to "
                                       f"{HEADER_UNITS.get(col.unit, col.unit)} ('{col.header}')", level="info"))
@@ -410,7 +435,26 @@ def _map_headers(header_row: list[Any], sheet: Sheet, where: dict, flags: list[F
         flags.append(Flag("ignored_columns", _where_text(where), "columns not in the template ignored: "
                           + ", ".join(extra) + ("; " + "; ".join(hints) if hints else ""),
                           level="warning" if hints else "info"))
-    return mapping
+    return mapping, converted
+
+
+def _one_time_zone(records: list[dict], header: str, where: dict, flags: list[Flag]) -> None:
+    """Timestamps with a UTC offset (``+05:00``) are converted to UTC (offset dropped) when every timestamp of the
+    column has one; a column mixing them with plain local times is refused (the intervals would be wrong)."""
+    stamps = [(rec["_row"], rec[header]) for rec in records if isinstance(rec[header], pd.Timestamp)]
+    aware = [r for r, t in stamps if t.tzinfo is not None]
+    if not aware:
+        return
+    naive = [r for r, t in stamps if t.tzinfo is None]
+    if naive:
+        raise InputError("timestamps with and without a UTC offset in one column", row=aware[0], column=header,
+                         expected="every timestamp in one local time without offset, or every one with its offset",
+                         got=f"an offset in row {aware[0]}, none in row {naive[0]}", **where)
+    for rec in records:
+        if isinstance(rec[header], pd.Timestamp):
+            rec[header] = rec[header].tz_convert("UTC").tz_localize(None)
+    flags.append(Flag("timestamps_utc", _where_text({**where, "column": header}), "timestamps with UTC offsets "
+                      "converted to UTC", level="info"))
 
 
 def _missing_column(col: Column, sheet: Sheet, unrecognised: list[str], where: dict) -> InputError:
@@ -433,7 +477,7 @@ def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dic
         raise InputError("sheet is empty", expected="a header row " + ", ".join(c.header for c in sheet.columns),
                          **where)
     (hdr_row, header), data = rows[0], rows[1:]
-    mapping = _map_headers(header, sheet, {**where, "row": hdr_row}, flags)
+    mapping, converted = _map_headers(header, sheet, {**where, "row": hdr_row}, flags)
     records = []
     for r, vals in data:
         rec = {"_row": r}
@@ -455,7 +499,11 @@ def _table_from_rows(rows: list[tuple[int, list[Any]]], sheet: Sheet, where: dic
             _check_bounds(val, col, cw)
             rec[col.header] = val
         records.append(rec)
+    for col in sheet.columns:
+        if col.kind == "datetime" and col.header in mapping:
+            _one_time_zone(records, col.header, where, flags)
     df = pd.DataFrame.from_records(records, columns=["_row"] + [c.header for c in sheet.columns])
+    df.attrs["converted_from"] = converted
     if sheet.unique and len(df):
         key = list(sheet.unique)
         dup = df[df.duplicated(key, keep="first")]
@@ -532,11 +580,7 @@ def read_workbook(path: str | Path, schema: WorkbookSchema) -> Workbook:
         files = sorted(f for f, _ in raw.values())
     elif path.suffix.lower() in (".xlsx", ".xlsm"):
         sheets = xlsx_sheets(path)
-        lower = {k.strip().lower(): k for k in sheets}
-        for s in schema.sheets:
-            k = lower.get(s.name.lower())
-            if k is not None:
-                raw[s.name] = (path, sheets[k])
+        raw = {name: (path, sheets[k]) for name, k in match_sheets(path, sheets, schema, flags).items()}
         files = [path]
     else:
         raise InputError("unsupported file type", file=path, expected="an .xlsx workbook or a folder of sheet CSVs")
@@ -566,13 +610,39 @@ def row_error(df: pd.DataFrame, i: int, column: str | None, message: str, **kw) 
     return InputError(message, file=df.attrs.get("file"), sheet=df.attrs.get("sheet"), row=row, column=column, **kw)
 
 
+def check_recovery(df: pd.DataFrame, feed: str, parts: tuple[str, ...], max_loss: float = 0.5) -> None:
+    """Refuse a mass balance outside physical bounds: more than ``max_loss`` of ``feed`` not recovered in ``parts``.
+
+    A header unit that disagrees with the values by orders of magnitude (``m_feed_kg`` over a column of grams)
+    turns every row into a 99.9 % "loss"; the error names the column read in another unit when there is one (the
+    likely culprit), else ``feed``.
+    """
+    if not len(df):
+        return
+    f = df[feed].astype(float).to_numpy()
+    rec = sum(df[c].astype(float).to_numpy() for c in parts)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        loss = 1.0 - rec / f
+    bad = np.flatnonzero(np.isfinite(loss) & (loss > max_loss))
+    if not len(bad):
+        return
+    i = int(bad[0])
+    conv = df.attrs.get("converted_from") or {}
+    col = next((c for c in (feed, *parts) if c in conv), feed)
+    hint = (f" (column '{conv[col]}' was read in its header's unit: does the unit match the values?)"
+            if col in conv else "")
+    raise row_error(df, i, col, f"mass balance outside physical bounds: {loss[i]:.1%} of the feed not recovered "
+                    f"in {' + '.join(parts)}{hint}", expected=f"a loss of at most {max_loss:.0%} of {feed}",
+                    got=f"{feed} = {f[i]:.6g}, recovered {rec[i]:.6g}")
+
+
 def write_workbook(dest: str | Path, sheets: dict[str, pd.DataFrame]) -> Path:
     """Write DataFrames as sheets of an ``.xlsx`` (used by the example-data generators); reruns give identical
     bytes."""
     with atomic_path(dest, suffix=".xlsx") as tmp:
         with pd.ExcelWriter(tmp, engine="openpyxl") as xw:
-            for name, df in sheets.items():
-                df.to_excel(xw, sheet_name=name, index=False)
+            for name, df in sheets.items():  # string cells neutralised: openpyxl writes "=..." as a formula
+                safe_table(df).to_excel(xw, sheet_name=name, index=False)
             xw.book.properties.created = datetime(2020, 1, 1)
             xw.book.properties.modified = datetime(2020, 1, 1)
             xw.book.properties.creator = "labreduce"

@@ -7,9 +7,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from labreduce.core.errors import InputError
-from labreduce.core.units import Q_
+from labreduce.core.io import loads_toml_input
+from labreduce.core.units import Q_, check_quantity_string
 from labreduce.readers.dem.columns import FIELD_SI, TEXT_FIELDS
-from labreduce.readers.dem.regions import read_toml_text
+from labreduce.readers.dem.regions import MAX_NAME, read_toml_text
 
 
 @dataclass
@@ -42,7 +43,7 @@ def quantity(v, unit: str, file, where: str) -> float:
         if isinstance(v, bool):
             raise TypeError
         if isinstance(v, str):
-            return float(Q_(v.replace("µ", "u")).to(unit).magnitude)
+            return float(Q_(*check_quantity_string(v.replace("µ", "u"))).to(unit).magnitude)
         if isinstance(v, (int, float)):
             return float(v)
         raise TypeError
@@ -60,12 +61,15 @@ def load_simulation_meta(folder: Path) -> SimulationMeta:
         return meta
     meta.file = str(path)
     try:
-        doc = tomllib.loads(read_toml_text(path))
+        doc = loads_toml_input(read_toml_text(path), file=path, what="simulation.toml")
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
         raise InputError(f"not valid TOML ({e})", file=path, row=int(m.group(1)) if m else None) from None
     for k, v in doc.items():
         if k == "name":
+            if len(str(v)) > MAX_NAME:  # a name is a label in tables and reports, not a document
+                raise InputError(f"name of {len(str(v))} characters", file=path, field="name",
+                                 expected=f"at most {MAX_NAME} characters", got=str(v)[:40] + "...")
             meta.name = str(v)
         elif k in _META_UNITS:
             val = quantity(v, _META_UNITS[k], path, k)
