@@ -39,8 +39,11 @@ def test_run_dot_writes_reports_beside_the_experiment_folders(tmp_path, monkeypa
     # a rerun reads the same campaign (the reports folder is not an experiment folder) and gives the same PDF
     pdf = (camp / "reports" / "porosimetry_report.pdf").read_bytes()
     code, out, _ = run_cli("run", ".", "--no-report", capsys=capsys)
-    assert code == 0 and "reports: none (--no-report)" in out  # the PDFs of the earlier run are not "written"
-    assert (camp / "reports" / "porosimetry_report.pdf").read_bytes() == pdf
+    assert code == 0 and "reports: none (--no-report)" in out
+    # the rerun replaces the earlier run's outputs whole: no PDF of the earlier numbers is left beside the new ones
+    assert (camp / "reports" / "summary.json").is_file() and not (camp / "reports" / "porosimetry_report.pdf").exists()
+    code, out, _ = run_cli("run", ".", capsys=capsys)
+    assert code == 0 and (camp / "reports" / "porosimetry_report.pdf").read_bytes() == pdf  # reruns: same bytes
 
 
 def _impact_with_fragmented_run(tmp_path: Path) -> tuple[Path, str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -88,7 +89,8 @@ def test_a_failed_run_leaves_the_previous_outputs_intact(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     with staged_folder(out) as st:
         (st / "summary.json").write_text("new")
-    assert [p.name for p in out.iterdir()] == ["summary.json"] and (out / "summary.json").read_text() == "new"
+    assert sorted(p.name for p in out.iterdir()) == [".labreduce-outputs", "summary.json"]
+    assert (out / "summary.json").read_text() == "new"
 
 
 def test_a_link_inside_the_old_outputs_is_removed_not_followed(tmp_path):
@@ -98,6 +100,7 @@ def test_a_link_inside_the_old_outputs_is_removed_not_followed(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text("{}")
+    (out / ".labreduce-outputs").write_text('["impact", "summary.json"]')  # the earlier run wrote impact/
     (out / "impact").symlink_to(victim, target_is_directory=True)
     with staged_folder(out) as st:
         (st / "impact").mkdir()
@@ -106,16 +109,34 @@ def test_a_link_inside_the_old_outputs_is_removed_not_followed(tmp_path):
     assert not (out / "impact").is_symlink() and (out / "impact" / "runs.csv").read_text() == "new"
 
 
-def test_run_refuses_an_out_that_is_a_file_or_a_foreign_folder(tmp_path, capsys):
+def test_run_refuses_an_out_that_is_a_file_and_keeps_what_a_folder_holds(tmp_path, capsys):
+    camp = tmp_path / "camp"
+    shutil.copytree(RAW / "characterisation" / "porosimetry", camp / "characterisation" / "porosimetry")
     f = tmp_path / "f"
     f.write_text("x")
-    code, _, err = run_cli("run", RAW, "--out", f, capsys=capsys)
+    code, _, err = run_cli("run", camp, "--out", f, capsys=capsys)
     assert code == 2 and "existing file" in err
+    # a folder of the user's (the README's `--out reports` holds reports/examples/): its files stay, the run's
+    # outputs join them; a second run replaces its own outputs whole and still keeps the user's file
     home = tmp_path / "home"
     home.mkdir()
     (home / "thesis.docx").write_text("precious")
-    code, _, err = run_cli("run", RAW, "--out", home, capsys=capsys)
-    assert code == 2 and "not a labreduce run" in err and (home / "thesis.docx").read_text() == "precious"
+    code, _, err = run_cli("run", camp, "--out", home, "--no-report", capsys=capsys)
+    assert code == 0, err
+    assert (home / "thesis.docx").read_text() == "precious" and (home / "summary.json").is_file()
+    (home / "materials.csv").rename(home / "stale_output")  # pretend an earlier run wrote a folder no longer made
+    listed = json.loads((home / ".labreduce-outputs").read_text())
+    (home / ".labreduce-outputs").write_text(json.dumps(listed + ["stale_output"]))
+    code, _, err = run_cli("run", camp, "--out", home, "--no-report", capsys=capsys)
+    assert code == 0, err
+    assert (home / "thesis.docx").read_text() == "precious" and not (home / "stale_output").exists()
+    # a file of the user's where the run writes one of its own is refused, and kept
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "summary.json").write_text("mine")
+    (other / ".labreduce-outputs").write_text("[]")
+    code, _, err = run_cli("run", camp, "--out", other, "--no-report", capsys=capsys)
+    assert code == 2 and "not labreduce outputs" in err and (other / "summary.json").read_text() == "mine"
 
 
 def test_output_names_from_sample_names_are_unique():

@@ -111,7 +111,6 @@ def run_campaign(campaign: Path, out: Path, settings_for: Callable = lambda k: {
                          "labreduce output)")
     found = kinds.find_in_campaign(campaign)
     check_output_folder(out, found)
-    remove_partials(out)  # leftovers of a killed run; finished outputs are only ever replaced whole
     if not found:
         raise InputError("no experiment folder recognised in the campaign", file=campaign,
                          expected="one of the sub-folders " + ", ".join(

@@ -403,9 +403,21 @@ def is_output_folder(folder: Path, marker: str = "summary.json") -> bool:
     return not folder.exists() or folder.is_dir()
 
 
+OUTPUTS_LIST = ".labreduce-outputs"  # the top-level entries a run wrote, written by the swap
+
+
 def previous_outputs(folder: Path, marker: str = "summary.json") -> set[str]:
-    """The top-level entries of ``folder`` that an earlier run wrote: the ``marker`` and every entry named
-    (as the first part of a path) anywhere in it. Everything else in the folder is the user's and is kept."""
+    """The top-level entries of ``folder`` that an earlier run wrote: those its :data:`OUTPUTS_LIST` names or,
+    for a folder written before that list existed, the ``marker`` and every entry named (as the first part of a
+    path) anywhere in it. Everything else in the folder is the user's and is kept."""
+    listed = Path(folder) / OUTPUTS_LIST
+    if listed.is_file():
+        try:
+            names = json.loads(listed.read_text(encoding="utf-8"))
+            if isinstance(names, list) and all(isinstance(n, str) for n in names):
+                return {*names, OUTPUTS_LIST}
+        except (OSError, ValueError, RecursionError):
+            pass
     f = Path(folder) / marker
     if not f.is_file():
         return set()
@@ -454,6 +466,8 @@ def staged_folder(folder: str | Path) -> Iterator[Path]:
     staging.mkdir()
     try:
         yield staging
+        (staging / OUTPUTS_LIST).write_text(json.dumps(sorted(p.name for p in staging.iterdir())) + "\n",
+                                            encoding="utf-8")
         old = parent / f".{folder.name}{OLD_TAG}{os.getpid()}"
         if folder.is_dir() and not folder.is_symlink():
             # what the user keeps in the folder (a README, examples/) moves into the new outputs; an earlier
