@@ -2,10 +2,13 @@
 settings and angles, mass balances outside physical bounds."""
 from __future__ import annotations
 
+import openpyxl
 import pytest
 
+from conftest import RAW
 from integrity_helpers import patch_dimension, save_rows, sheet_rows
 from labreduce.core.errors import InputError
+from labreduce.kinds.cyclone.schema import read_cyclone
 from labreduce.kinds.impact.schema import SCHEMA, read_impact
 from labreduce.physics.breakage import cutoff_sieve
 from labreduce.readers.workbook import read_workbook
@@ -95,3 +98,17 @@ def test_cutoff_steps_zero_in_the_settings_sheet_is_refused(rows, tmp_path):
                   tmp_path / "steps.xlsx")
     with pytest.raises(InputError, match="cutoff_steps"):
         read_impact(p)
+
+
+def test_cyclone_grams_under_a_kg_header_is_a_mass_balance_error_naming_the_column(tmp_path):
+    wb = openpyxl.load_workbook(RAW / "cyclone" / "size_series_20ms.xlsx")
+    ws = wb["passes"]
+    header = [c.value for c in ws[1]]
+    ws.cell(row=1, column=header.index("m_feed_g") + 1, value="m_feed_kg")
+    p = tmp_path / "kg.xlsx"
+    wb.save(p)
+    read_cyclone(RAW / "cyclone" / "size_series_20ms.xlsx")  # the bundled workbook passes the bound
+    with pytest.raises(InputError) as e:
+        read_cyclone(p)
+    msg = str(e.value)
+    assert "column 'm_feed_g'" in msg and "m_feed_kg" in msg and "physical bounds" in msg and "row 2" in msg

@@ -17,7 +17,12 @@ from labreduce.kinds.cyclone.reduction import (DEFAULT_SETTINGS, TABLE_6_4_GEOME
                                                gas_density, inlet_velocity, pass_extents, solids_loading)
 from labreduce.kinds.cyclone.result import unification_errors
 from labreduce.physics.breakage import cutoff_sieve, fragmentation_threshold, representative_size
-from labreduce.readers.workbook import Column, Sheet, WorkbookSchema, find_workbooks, read_workbook, row_error
+from labreduce.readers.workbook import (Column, Sheet, WorkbookSchema, check_recovery, find_workbooks, read_workbook,
+                                        row_error)
+
+#: a cyclone pass returns the mother particles and the debris of its feed (thesis losses are a few per cent per
+#: pass): a larger loss is a unit or typing mistake, not a measurement
+MAX_LOSS_FRACTION = 0.5
 
 def _significance_level(value) -> float:
     """``selection_alpha`` read by :func:`labreduce.fits.modelselect.selection_policy`, so that a bad value gets the
@@ -374,6 +379,8 @@ def read_cyclone(path: Path, settings: dict | None = None) -> CycloneSheets:
     seen: dict[str, str] = {}
     for f in find_workbooks(path, SCHEMA):
         book = read_workbook(f, SCHEMA)
+        # a header unit that disagrees with its values (grams under m_feed_kg) shows as a loss no pass has
+        check_recovery(book["passes"], "m_feed_g", ("m_mother_g", "m_debris_g"), max_loss=MAX_LOSS_FRACTION)
         flags += book.flags
         st = _book_settings(book, settings, flags)
         geom = _geometry(book, flags)
