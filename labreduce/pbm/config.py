@@ -47,7 +47,7 @@ RECYCLE_DEFAULTS = {"name": "recycle", "h_rec": 0.826, "from": None}
 SIM_DEFAULTS = {"scheme": "thesis", "dt_s": 0.5, "t_days": 10.0, "save_dt_s": 40.0, "n_classes": 490,
                 "d_max_um": 735.0, "edges_um": None, "psd_times_days": None, "subtract_intercepts": False,
                 "hydrodynamics": "step", "u_mf_m_s": None, "substep_limit": 0.1, "grid": "uniform",
-                "d_min_um": 0.2, "numerics": None}
+                "d_min_um": 0.2, "numerics": None, "loop": "subcycled"}
 MATERIAL_DEFAULTS = {"name": "F-CLC", "rho_p": 3300.0, "breakability": 1.0}
 GAS_DEFAULTS = {"name": "air", "T_K": 298.15, "P_Pa": 101325.0, "rho": None, "mu": None}
 PSD_DEFAULTS = {"mass_kg": 3.2, "kind": "gaussian", "mean_um": 338.8, "d32_um": 294.7, "sigma_um": None,
@@ -254,6 +254,9 @@ def _simulation(raw: dict) -> dict:
         raise InputError("unknown scheme", field="simulation.scheme", got=sim["scheme"], expected="thesis or fast")
     if sim["grid"] not in ("uniform", "geometric"):
         raise InputError("unknown size grid", field="simulation.grid", got=sim["grid"], expected="uniform or geometric")
+    if sim["loop"] not in ("single_pass", "subcycled"):
+        raise InputError("unknown circulation-loop integration", field="simulation.loop", got=sim["loop"],
+                         expected="subcycled or single_pass")
     if sim["numerics"] not in (None, "thesis", "converged"):
         raise InputError("unknown numerics", field="simulation.numerics", got=sim["numerics"],
                          expected="thesis or converged")

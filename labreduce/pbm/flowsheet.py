@@ -5,8 +5,9 @@ loop [entrainment → freeboard dead time → for each cyclone in series: attrit
 both outlets, recycle-leg dead time of the underflow → back to the bed; the last overflow is lost] → make-up (after
 the clock advances, see :mod:`labreduce.pbm.solver`).
 
-In the fast scheme, when every hold-up is quasi-steady, the circulation loop is sub-cycled so that no class meets
-the freeboard more than once per sub-cycle (q ≤ 1).
+In the fast scheme, when every hold-up is quasi-steady, the circulation loop runs as one pass per step carrying
+the step's whole throughput (:func:`single_pass`, opt-in ``simulation.loop = "single_pass"``) or, by default
+(``"subcycled"``), sub-cycled so that no class meets the freeboard more than once per sub-cycle (q ≤ 1).
 
 Delay lines are numbered: 0 the freeboard; for cyclone c, 1 + 3c its overflow, 2 + 3c its underflow, 3 + 3c its
 recycle leg.
@@ -185,7 +186,7 @@ def circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs
     loss_d = 0.0
     circ = 0.0
     for i in range(ne):
-        if st.o_m[i] > 0.0:
+        if st.o_m[i] > 0.0 and st.o_n[i] > 0.0:
             d = cbrt_pos(st.o_m[i] / st.o_n[i])
             loss += st.o_m[i]
             loss_s += st.o_m[i] / d
@@ -204,17 +205,10 @@ def circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs
 
 
 @njit(cache=True)
-def transport(units, bed_m, bed_n, rfrac, lines, st, dsz, ncyc, ne, grid, dt, acc, flags):
-    """Bed and circulation loop for one step Δt [s] (the loop sub-cycled when quasi-steady in the fast scheme)."""
-    loop_qs = loop_quasi_steady(units.freeboard.exponential, ncyc, lines)
-    m_before = _total(bed_m)
-    Mb = step_bed(units.bed, bed_m, bed_n, dsz, grid, dt, acc, flags)  # attrition moves mass between classes only
-    tol = L.MB_TOL * units.makeup.m_ref
-    m_after = _total(bed_m)
-    if flags[L.FL_MB_UNIT] == 0 and not abs(m_after - m_before) <= tol:
-        flags[L.FL_MB_UNIT] = 1
-        flags[L.FL_MB_STEP] = int(acc[L.AC_STEP]) + 1
-    before = m_after + _total(lines.hold) + acc[L.AC_LOST]
+def subcycled(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, loop_qs, ne, grid, dt, acc, flags):
+    """The circulation loop over Δt in sub-cycles of at most one freeboard pass per class (q ≤ 1) when it is
+    quasi-steady in the fast scheme, else in one pass (``simulation.loop = "subcycled"``, the scheme before the
+    single quasi-steady pass)."""
     ncyc_sub = 1
     if loop_qs and Mb > 0.0:
         nsub = math.ceil(freeboard.max_rate(units.freeboard, ne) * dt / Mb)
@@ -226,6 +220,47 @@ def transport(units, bed_m, bed_n, rfrac, lines, st, dsz, ncyc, ne, grid, dt, ac
     dsc = float(ncyc_sub)
     for sub in range(ncyc_sub):
         circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dts, dsc, loop_qs, ne, grid, acc, flags)
+
+
+@njit(cache=True)
+def single_pass(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, ne, grid, dt, acc, flags):
+    """The quasi-steady circulation loop over Δt in one pass (fast scheme; docs/pbm.md "Speed").
+
+    Every hold-up of the loop is quasi-steady (residence times ≪ Δt), so over the step class i meets the
+    freeboard q_i = K*_i A Δt / M_bed times per unit mass and returns a fraction r_i per pass. Its bed mass then
+    decays exactly as e^(−q_i(1−r_i)) and the step's throughput is E_i = m_i q_i (1 − e^(−λ))/λ, λ = q_i(1 − r_i)
+    (:func:`~labreduce.pbm.units.freeboard.entrain`, unclipped). That throughput is sent once through the loop's
+    per-pass operators (cyclone attrition per pass and separation at the step's loading, dead times holding
+    τ × rate): the q_i passes of a geometric series summed are one pass of the summed feed. The bed is debited
+    E_i and credited the return in the same step, so mass is conserved exactly whatever q_i is.
+
+    r_i is the previous step's measured return fraction, which lumps the inflow of debris from coarser classes with
+    the class's own return; where it overestimates this step's return a fine class can be pushed below zero. Such
+    classes are counted (``FL_ENTR_CLIP``, flagged) and then skipped by entrainment; mass stays exact. This is
+    why the single pass is opt-in (``simulation.loop = "single_pass"``, docs/pbm.md "Speed")."""
+    m0 = bed_m[:ne].copy()  # the bed masses before the pass
+    circulate(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, dt, 1.0, True, ne, grid, acc, flags)
+    for i in range(ne):
+        if bed_m[i] < 0.0 and m0[i] >= 0.0:
+            flags[L.FL_ENTR_CLIP] += 1
+
+
+@njit(cache=True)
+def transport(units, bed_m, bed_n, rfrac, lines, st, dsz, ncyc, ne, grid, dt, acc, flags):
+    """Bed and circulation loop for one step Δt [s] (the loop sub-cycled when quasi-steady in the fast scheme)."""
+    loop_qs = loop_quasi_steady(units.freeboard.exponential, ncyc, lines)
+    m_before = _total(bed_m)
+    Mb = step_bed(units.bed, bed_m, bed_n, dsz, grid, dt, acc, flags)  # attrition moves mass between classes only
+    tol = L.MB_TOL * units.makeup.m_ref
+    m_after = _total(bed_m)
+    if flags[L.FL_MB_UNIT] == 0 and not abs(m_after - m_before) <= tol:
+        flags[L.FL_MB_UNIT] = 1
+        flags[L.FL_MB_STEP] = int(acc[L.AC_STEP]) + 1
+    before = m_after + _total(lines.hold) + acc[L.AC_LOST]
+    if loop_qs and Mb > 0.0 and units.freeboard.single_pass:
+        single_pass(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, ne, grid, dt, acc, flags)
+    else:
+        subcycled(units, bed_m, bed_n, rfrac, lines, st, ncyc, Mb, loop_qs, ne, grid, dt, acc, flags)
     after = _total(bed_m) + _total(lines.hold) + acc[L.AC_LOST]
     if flags[L.FL_MB_UNIT] == 0 and not abs(after - before) <= tol:
         flags[L.FL_MB_UNIT] = 2

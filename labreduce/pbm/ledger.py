@@ -12,6 +12,7 @@ from __future__ import annotations
  AI_ELUT_S, AI_LOSS_S, AC_UMF, AC_XJET, AC_NSAVE, AC_NMAKEUP, AC_HJET, AC_HBED, AI_ELUT_D, AI_LOSS_D) = range(26)
 N_AC = 26
 # ---- guard counters
+# FL_ENTR_CLIP also counts the classes a single quasi-steady loop pass pushed below zero (simulation.loop)
 (FL_SUBSTEP, FL_ENTR_CLIP, FL_CYC_CLIP, FL_XJET_CLIP, FL_MB_UNIT, FL_MB_STEP, FL_SUBCYCLE_CAP) = range(7)
 N_FL = 7
 #: units named by the per-step mass-balance check (``FL_MB_UNIT``; 0 = balance held)

@@ -373,7 +373,7 @@ def _check_work(model: Model, scheme: str, dt: float, total_steps: int, st: Segm
         raise InputError(f"the run would take {work:.3g} class updates (steps x classes; limit "
                          f"{MAX_CLASS_UPDATES:.0e}): a larger time step, fewer days or fewer classes",
                          field="simulation.dt_s", got=dt)
-    if scheme == "fast" and model.cfg.cyclones:
+    if scheme == "fast" and model.cfg.cyclones and model.cfg.simulation.get("loop", "subcycled") == "subcycled":
         k_max = float(freeboard.entrainment_coefficients(model, st, ne).max(initial=0.0))
         passes = max(float(total_steps), total_steps * dt * k_max / m_ref)
         if passes > ledger.MAX_LOOP_PASSES:

@@ -3,7 +3,9 @@ the freeboard dead time (Eq 6-27) is a :mod:`~labreduce.pbm.units.deadtime` line
 
 A class of mass m_i is entrained at K*_i A m_i / M_bed per second. The thesis scheme removes the explicit
 fraction q = K*_i A Δt/M (clipped to the class); the fast scheme the exact integral, and for a quasi-steady
-circulation loop with return fraction r_i the exact E = m q (1 − e^(−q(1−r)))/(q(1−r)).
+circulation loop with return fraction r_i the exact E = m q (1 − e^(−q(1−r)))/(q(1−r)). In a single quasi-steady
+pass (:mod:`labreduce.pbm.flowsheet`) E is the step's whole throughput and may exceed m (q ≫ 1: the class meets
+the freeboard many times per step); the bed is debited E and credited the loop's return in the same step.
 """
 from __future__ import annotations
 
@@ -18,10 +20,13 @@ from labreduce.physics.entrainment import choi_entrainment_constant
 
 
 class FreeboardParams(NamedTuple):
-    """k_entr: K*_i A per class [kg s⁻¹] (zero for classes that are not elutriated); exponential: fast scheme."""
+    """k_entr: K*_i A per class [kg s⁻¹] (zero for classes that are not elutriated); exponential: fast scheme;
+    single_pass: a quasi-steady loop is run as one pass per step carrying the step's whole throughput
+    (``simulation.loop = "single_pass"``) instead of sub-cycles of at most one pass (``"subcycled"``)."""
 
     k_entr: np.ndarray
     exponential: bool
+    single_pass: bool = False
 
 
 def entrainment_coefficients(model, st, ne: int) -> np.ndarray:
@@ -41,7 +46,8 @@ def entrainment_coefficients(model, st, ne: int) -> np.ndarray:
 
 def parameters(model, st, scheme: str, ne: int) -> FreeboardParams:
     """:class:`FreeboardParams` of a :class:`~labreduce.pbm.model.SegmentSetup` ``st``."""
-    return FreeboardParams(entrainment_coefficients(model, st, ne), scheme == "fast")
+    return FreeboardParams(entrainment_coefficients(model, st, ne), scheme == "fast",
+                           scheme == "fast" and model.cfg.simulation.get("loop", "subcycled") == "single_pass")
 
 
 @njit(cache=True)
@@ -76,8 +82,8 @@ def entrain(p, bed_m, bed_n, rfrac, Mb, dts, loop_qs, s_m, s_n, ne):
                     phi = q * (1.0 - math.exp(-lam)) / lam
                 else:
                     phi = q
-                if phi > 1.0:
-                    phi = 1.0
+                if phi > 1.0 and not (loop_qs and p.single_pass):
+                    phi = 1.0  # (a single quasi-steady pass carries the step's throughput, which may exceed m)
             else:
                 phi = q
                 if phi > 1.0:
