@@ -410,7 +410,8 @@ def _guard_flags(counts: np.ndarray, substep_limit: float) -> list:
                           f"updates; those were sub-stepped (1 - R dt/k)^k", "warning"))
     if counts[ledger.FL_ENTR_CLIP]:
         flags.append(Flag("entrainment_clipped", "freeboard", f"entrainment would remove more than a class holds "
-                          f"in {int(counts[1])} class updates; clipped to the class mass", "warning"))
+                          f"in {int(counts[1])} class updates; clipped to the class mass (simulation.loop = single_pass: "
+                          "the class was pushed below zero, then skipped)", "warning"))
     if counts[ledger.FL_CYC_CLIP]:
         flags.append(Flag("cyclone_extent_clipped", "cyclone", f"cyclone extent per pass reached 1 in "
                           f"{int(counts[2])} class updates; clipped to 1", "warning"))
