@@ -31,6 +31,8 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from labreduce import pbm  # noqa: E402
+from labreduce.pbm import model as pbm_model  # noqa: E402
+from labreduce.pbm import numerics as pbm_numerics  # noqa: E402
 
 THESIS_STEPS_PER_S = 150.0
 
@@ -46,9 +48,18 @@ def run_cfb3(scheme, dt, days):
         return pbm.run_case("cfb-3", scheme=scheme, dt=dt, t_days=days)
 
 
+def run_cfb3_single_pass(dt, days):
+    """cfb-3 at the converged preset with the circulation loop in one quasi-steady pass per step
+    (``simulation.loop = "single_pass"``, opt-in; docs/pbm.md "Speed")."""
+    cfg = pbm.build_case("cfb-3")
+    pbm_numerics.apply(cfg, "converged")
+    cfg.simulation["loop"] = "single_pass"
+    return pbm_model.run(pbm_model.build(cfg), scheme="fast", dt=dt, t_days=days)
+
+
 def timed(scheme, dt, days):
     t, c = time.perf_counter(), time.process_time()
-    res = run_cfb3(scheme, dt, days)
+    res = run_cfb3_single_pass(dt, days) if scheme == "single_pass" else run_cfb3(scheme, dt, days)
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     res.cpu_s = cpu
     return res, wall
@@ -155,6 +166,9 @@ def main(argv=None):
         rows.append(row("thesis dt=0.1 s (reference)", ref, wall))
     fres, wall = timed("fast", a.fast_dt, a.days)
     rows.append(row(f"fast dt={a.fast_dt:g} s", fres, wall))
+    run_cfb3_single_pass(a.fast_dt, 0.01)
+    sres, wall = timed("single_pass", a.fast_dt, a.days)
+    rows.append(row(f"fast dt={a.fast_dt:g} s single-pass loop", sres, wall))
     base = ref or res
     cmp = {k: abs(getattr(fres, k) - getattr(base, k)) / abs(getattr(base, k)) * 100
            for k in ("bed_d32_um", "bed_d43_um", "mass_lost")}
