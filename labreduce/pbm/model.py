@@ -373,7 +373,7 @@ def _check_work(model: Model, scheme: str, dt: float, total_steps: int, st: Segm
         raise InputError(f"the run would take {work:.3g} class updates (steps x classes; limit "
                          f"{MAX_CLASS_UPDATES:.0e}): a larger time step, fewer days or fewer classes",
                          field="simulation.dt_s", got=dt)
-    if scheme == "fast" and model.cfg.cyclones:
+    if scheme == "fast" and model.cfg.cyclones and model.cfg.simulation.get("loop", "subcycled") == "subcycled":
         k_max = float(freeboard.entrainment_coefficients(model, st, ne).max(initial=0.0))
         passes = max(float(total_steps), total_steps * dt * k_max / m_ref)
         if passes > ledger.MAX_LOOP_PASSES:
@@ -410,7 +410,8 @@ def _guard_flags(counts: np.ndarray, substep_limit: float) -> list:
                           f"updates; those were sub-stepped (1 - R dt/k)^k", "warning"))
     if counts[ledger.FL_ENTR_CLIP]:
         flags.append(Flag("entrainment_clipped", "freeboard", f"entrainment would remove more than a class holds "
-                          f"in {int(counts[1])} class updates; clipped to the class mass", "warning"))
+                          f"in {int(counts[1])} class updates; clipped to the class mass (simulation.loop = single_pass: "
+                          "the class was pushed below zero, then skipped)", "warning"))
     if counts[ledger.FL_CYC_CLIP]:
         flags.append(Flag("cyclone_extent_clipped", "cyclone", f"cyclone extent per pass reached 1 in "
                           f"{int(counts[2])} class updates; clipped to 1", "warning"))
