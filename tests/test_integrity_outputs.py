@@ -89,7 +89,7 @@ def test_a_failed_run_leaves_the_previous_outputs_intact(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     with staged_folder(out) as st:
         (st / "summary.json").write_text("new")
-    assert sorted(p.name for p in out.iterdir()) == [".labreduce-outputs", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["labreduce_outputs.json", "summary.json"]
     assert (out / "summary.json").read_text() == "new"
 
 
@@ -100,7 +100,7 @@ def test_a_link_inside_the_old_outputs_is_removed_not_followed(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text("{}")
-    (out / ".labreduce-outputs").write_text('["impact", "summary.json"]')  # the earlier run wrote impact/
+    (out / "labreduce_outputs.json").write_text('["impact", "summary.json"]')  # the earlier run wrote impact/
     (out / "impact").symlink_to(victim, target_is_directory=True)
     with staged_folder(out) as st:
         (st / "impact").mkdir()
@@ -125,8 +125,8 @@ def test_run_refuses_an_out_that_is_a_file_and_keeps_what_a_folder_holds(tmp_pat
     assert code == 0, err
     assert (home / "thesis.docx").read_text() == "precious" and (home / "summary.json").is_file()
     (home / "materials.csv").rename(home / "stale_output")  # pretend an earlier run wrote a folder no longer made
-    listed = json.loads((home / ".labreduce-outputs").read_text())
-    (home / ".labreduce-outputs").write_text(json.dumps(listed + ["stale_output"]))
+    listed = json.loads((home / "labreduce_outputs.json").read_text())
+    (home / "labreduce_outputs.json").write_text(json.dumps(listed + ["stale_output"]))
     code, _, err = run_cli("run", camp, "--out", home, "--no-report", capsys=capsys)
     assert code == 0, err
     assert (home / "thesis.docx").read_text() == "precious" and not (home / "stale_output").exists()
@@ -134,7 +134,7 @@ def test_run_refuses_an_out_that_is_a_file_and_keeps_what_a_folder_holds(tmp_pat
     other = tmp_path / "other"
     other.mkdir()
     (other / "summary.json").write_text("mine")
-    (other / ".labreduce-outputs").write_text("[]")
+    (other / "labreduce_outputs.json").write_text("[]")
     code, _, err = run_cli("run", camp, "--out", other, "--no-report", capsys=capsys)
     assert code == 2 and "not labreduce outputs" in err and (other / "summary.json").read_text() == "mine"
 

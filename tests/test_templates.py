@@ -7,6 +7,7 @@ import openpyxl
 import pytest
 
 from labreduce import kinds
+from labreduce.kinds.impact.schema import MIN_ANGLE_DEG
 from labreduce.readers.template import EXAMPLE_SHEET, write_template
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
@@ -54,7 +55,8 @@ def test_impact_template_has_dropdowns_and_ranges():
     assert v["washed"].type == "list" and v["washed"].formula1 == '"TRUE,FALSE"'
     assert v["material"].formula1 == "materials!$A$2:$A$1001" and v["material"].errorStyle == "warning"
     a = v["angle_deg"]
-    assert (a.type, a.operator, a.formula1, a.formula2) == ("decimal", "between", "0", "90")
+    # the range is the schema's own bound (a grazing angle below MIN_ANGLE_DEG is refused on reading too)
+    assert (a.type, a.operator, a.formula1, a.formula2) == ("decimal", "between", f"{MIN_ANGLE_DEG:g}", "90")
     assert v["m_feed_g"].operator == "greaterThan" and v["m_feed_g"].formula1 == "0"
     assert v["impact_no"].type == "whole"
     assert "run_id" not in v  # free text

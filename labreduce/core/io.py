@@ -403,7 +403,7 @@ def is_output_folder(folder: Path, marker: str = "summary.json") -> bool:
     return not folder.exists() or folder.is_dir()
 
 
-OUTPUTS_LIST = ".labreduce-outputs"  # the top-level entries a run wrote, written by the swap
+OUTPUTS_LIST = "labreduce_outputs.json"  # the top-level entries a run wrote (a rerun replaces them), by the swap
 
 
 def previous_outputs(folder: Path, marker: str = "summary.json") -> set[str]:

@@ -23,4 +23,4 @@ KIND = register(ExperimentKind(
          "the intercept, R = c_cyc X through the origin, and the cyclone kernel.",
     extra={"setting_meanings": f"{_ENTRY}:SETTING_MEANINGS"}))
 
-__getattr__ = forward_attributes(_ENTRY, ("reduce", "SETTING_MEANINGS", "CycloneResult"))
+__getattr__ = forward_attributes(_ENTRY, ("reduce", "SCHEMA", "SETTING_MEANINGS", "CycloneResult"))
