@@ -269,3 +269,17 @@ def test_math_text_in_a_material_name_gives_figures_and_a_report(tmp_path, capsy
     code, _, err = run_cli("reduce", "impact", p, "--out", tmp_path / "out", capsys=capsys)
     assert code == 0, err
     assert (tmp_path / "out" / "impact_report.pdf").is_file() and any((tmp_path / "out").rglob("*.png"))
+
+
+def test_reduce_records_input_paths_relative_to_the_folder_given(tmp_path, capsys):
+    outs = []
+    for where in ("first", "second/deeper"):
+        src = tmp_path / where / "porosimetry"
+        shutil.copytree(RAW / "characterisation" / "porosimetry", src)
+        out = tmp_path / f"out{len(outs)}"
+        code, _, err = run_cli("reduce", "porosimetry", src, "--out", out, "--no-report", capsys=capsys)
+        assert code == 0, err
+        outs.append(out)
+    docs = [(o / "characterisation" / "porosimetry" / "summary.json").read_text() for o in outs]
+    assert str(tmp_path) not in docs[0] and "porosimetry/porosimetry.csv" in docs[0]
+    assert docs[0] == docs[1]  # the same data give the same file from another folder

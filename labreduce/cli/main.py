@@ -40,6 +40,7 @@ COMMAND_GROUPS = {
 # What the commands of this module use, by reference (resolved on use: none of it is needed to parse arguments)
 RUN_CAMPAIGN = "labreduce.campaign.run:run_campaign"
 WRITE_KIND_OUTPUTS = "labreduce.campaign.run:write_kind_outputs"
+PATHS_RELATIVE_TO = "labreduce.core.io:paths_relative_to"
 WRITE_TEMPLATE = "labreduce.readers.template:write_template"
 DUMPS_JSON = "labreduce.core.io:dumps_json"
 
@@ -124,7 +125,10 @@ def cmd_reduce(args) -> int:
     kind = kinds.get(args.kind)
     result = kind.reduce(existing_path(args.path), **_settings_from(kind, args))
     if args.out:
-        resolve(WRITE_KIND_OUTPUTS)(kind, result, Path(args.out), report=not args.no_report)
+        # input paths recorded relative to the folder given (the same data give the same files from anywhere)
+        src = Path(args.path)
+        with resolve(PATHS_RELATIVE_TO)(src if src.is_dir() else src.parent):
+            resolve(WRITE_KIND_OUTPUTS)(kind, result, Path(args.out), report=not args.no_report)
     if args.json:
         _print_json(result.to_json())
     else:
