@@ -2,6 +2,7 @@
 whole under a lock, unique output names, paths recorded relative to the campaign."""
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -283,3 +284,30 @@ def test_reduce_records_input_paths_relative_to_the_folder_given(tmp_path, capsy
     docs = [(o / "characterisation" / "porosimetry" / "summary.json").read_text() for o in outs]
     assert str(tmp_path) not in docs[0] and "porosimetry/porosimetry.csv" in docs[0]
     assert docs[0] == docs[1]  # the same data give the same file from another folder
+
+
+def test_a_full_disk_is_exit_2_naming_the_file_and_the_previous_outputs_stay(tmp_path, monkeypatch, capsys):
+    # the tests run as root, so a read-only folder does not fail: the full disk is simulated where every output
+    # file lands (the atomic rename of its temporary file)
+    camp = tmp_path / "camp"
+    shutil.copytree(RAW / "characterisation" / "porosimetry", camp / "characterisation" / "porosimetry")
+    out = tmp_path / "out"
+    code, _, err = run_cli("run", camp, "--out", out, "--no-report", capsys=capsys)
+    assert code == 0, err
+    before = (out / "summary.json").read_bytes()
+    real_replace = os.replace
+
+    def full(src, dst, *a, **k):
+        if str(dst).endswith(".csv"):
+            raise OSError(errno.ENOSPC, "No space left on device", str(src))
+        return real_replace(src, dst, *a, **k)
+
+    monkeypatch.setattr(os, "replace", full)
+    code, _, err = run_cli("run", camp, "--out", out, "--no-report", capsys=capsys)
+    assert code == 2 and "No space left on device" in err and ".csv" in err and "Traceback" not in err
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert (out / "summary.json").read_bytes() == before  # the earlier run's outputs are intact
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["camp", "out"]  # no staging, lock or partial left
+    code, _, err = run_cli("reduce", "porosimetry", camp / "characterisation" / "porosimetry", "--out",
+                           tmp_path / "single", "--no-report", capsys=capsys)
+    assert code == 0, err
