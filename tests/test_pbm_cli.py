@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from labreduce import pbm
@@ -171,6 +172,22 @@ def test_validate_command_on_example_campaign(tmp_path, capsys):
     assert set(v) >= {"e_d_av_percent", "e_d_saut_percent", "max_abs_dQ3_percent"}
     assert doc["history_segments"] == 13 and doc["run"]["t_days"] == pytest.approx(67.01, abs=0.01)
     assert doc["run"]["mass_balance_rel_error"] < 1e-9
+    # the errors it reports, recomputed here from the PSDs it wrote (own code: class midpoints, mass mean Eq 6-52,
+    # Sauter 1/sum(x/d), Eq 6-77 e = |d_exp - d_sim| / d_exp x 100, max |dQ3| at the edges)
+    t = pd.read_csv(tmp_path / "validation_psd.csv")
+    mid = 0.5 * (t["size_lo_um"] + t["size_hi_um"])
+
+    def mean_sizes(col):
+        x = t[col] / t[col].sum()
+        return float((x * mid).sum()), float(1.0 / (x / mid).sum())
+
+    (av_exp, s_exp), (av_sim, s_sim) = mean_sizes("final_synthetic"), mean_sizes("final_pbm")
+    assert v["d_av_exp_um"] == pytest.approx(av_exp, rel=1e-6) and v["d_saut_exp_um"] == pytest.approx(s_exp, rel=1e-6)
+    assert doc["final_bed"]["d_av_um"]["central"] == pytest.approx(av_sim, rel=1e-6)
+    assert v["e_d_av_percent"] == pytest.approx(abs(av_exp - av_sim) / av_exp * 100, rel=1e-4, abs=1e-6)
+    assert v["e_d_saut_percent"] == pytest.approx(abs(s_exp - s_sim) / s_exp * 100, rel=1e-4, abs=1e-6)
+    q = (t["final_synthetic"].cumsum() / t["final_synthetic"].sum() - t["final_pbm"].cumsum() / t["final_pbm"].sum())
+    assert v["max_abs_dQ3_percent"] == pytest.approx(float(q.abs().max()) * 100, rel=1e-4)
     # the initial PSD is not the final one: the metric sees the change
     rc = main(["pbm", "validate", "--initial-psd", str(bp / "initial.csv"), "--final-psd", str(bp / "initial.csv"),
                "--history", str(wb), "--dt", "600", "--json"])
