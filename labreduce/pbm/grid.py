@@ -32,7 +32,7 @@ import pandas as pd
 
 from labreduce import pbm
 from labreduce.core.errors import InputError
-from labreduce.core.io import save_figure, write_json
+from labreduce.core.io import atomic_path, safe_table, save_figure, write_json
 from labreduce.core.result import ReductionResult
 from labreduce.reports import Figure, Paragraph, Section, Table
 
@@ -291,7 +291,8 @@ def write_outputs(results: list[dict], out: str | Path, suffix: str = "") -> lis
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [write_table(results, out / f"work_precision{suffix}.json")]
-    results_table(results).to_csv(out / f"work_precision{suffix}.csv", index=False)  # full precision
+    with atomic_path(out / f"work_precision{suffix}.csv") as tmp:  # full precision, atomic, cells made safe
+        safe_table(results_table(results)).to_csv(tmp, index=False, lineterminator="\n")
     paths.append(out / f"work_precision{suffix}.csv")
     paths.append(save_figure(figure_work_precision(results), out / f"work_precision{suffix}.png"))
     paths.append(save_figure(figure_class_count(results), out / f"class_count{suffix}.png"))
