@@ -37,7 +37,7 @@ def _params_and_validity(k) -> tuple[str | None, dict, dict]:
     return ktype, p, val or {}
 
 
-def _chosen(ks, material: str | None) -> list:
+def chosen_kernels(ks, material: str | None) -> list:
     """One kernel per type (``KernelSet.pick``), or every kernel of the first source for a type whose kernels are
     several roles (``PBMBinding.keep_all``: bed and cyclone debris PSDs)."""
     chosen = []
@@ -69,7 +69,7 @@ def bound_constants(items, base: Mapping[str, float]) -> tuple[dict, dict]:
 
 def _thesis_constants(case: str) -> dict:
     ks = thesis_set.thesis_kernels(case)
-    return {**BENTHAM_VCRIT, **{n: float(v) for n, v in bound_constants(_chosen(ks, None), {})[0].items()}}
+    return {**BENTHAM_VCRIT, **{n: float(v) for n, v in bound_constants(chosen_kernels(ks, None), {})[0].items()}}
 
 
 _TABLE_6_4 = _thesis_constants("simulation")
@@ -182,6 +182,6 @@ def from_kernel_set(ks, base: AttritionKernels | None = None, strict: bool = Fal
     as in the file) so the caller can check operating conditions.
     """
     base = base or AttritionKernels()
-    items = _chosen(ks, material) if hasattr(ks, "pick") else getattr(ks, "kernels", ks)
+    items = chosen_kernels(ks, material) if hasattr(ks, "pick") else getattr(ks, "kernels", ks)
     kw, validity = bound_constants(items, asdict(base))
     return replace(base, **{k: float(v) for k, v in kw.items()}), validity

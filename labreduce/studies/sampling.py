@@ -25,7 +25,7 @@ from labreduce import kernels as kmod
 from labreduce.core.errors import InputError
 from labreduce.kernels.spec import POSITIVE
 from labreduce.kernels.types import TYPES
-from labreduce.pbm.kernels import AttritionKernels, from_kernel_set, thesis_kernels
+from labreduce.pbm.kernels import AttritionKernels, chosen_kernels, from_kernel_set, thesis_kernels
 
 #: parameters that must stay positive though their type declares no bound: attrition indices and the magnitudes
 #: of the negative intercepts (a draw below zero would mean negative attrition or no transition velocity)
@@ -73,25 +73,6 @@ def load_kernel_file(path) -> "kmod.KernelSet":
     doc = kmod.read_document(path)
     check_covariances(doc, file=path)
     return kmod.from_dict(doc, file=path)
-
-
-def chosen_kernels(ks, material: str | None) -> list:
-    """The kernels the PBM takes from ``ks``: one per type (``KernelSet.pick``: fits before thesis values before
-    simulations), every kernel of the first source for the types whose kernels are roles (debris PSDs); the same
-    selection as :func:`labreduce.pbm.kernels.from_kernel_set` (tested)."""
-    out = []
-    for t in dict.fromkeys(k.type for k in ks.kernels):
-        if t in TYPES and TYPES[t].pbm.keep_all:
-            for src in ("fit", "thesis", "simulation"):
-                found = ks.select(t, material, src)
-                if found:
-                    out += found
-                    break
-        else:
-            k = ks.pick(t, material)
-            if k is not None:
-                out.append(k)
-    return out
 
 
 @dataclass
