@@ -25,8 +25,11 @@ from pathlib import Path
 
 from labreduce.cli.main import CommandError, emit, progress
 from labreduce.core.io import dumps_json
-from labreduce.pbm import grid as pbm_grid
+from labreduce.core.lazy import LazyModule
 from labreduce.reports import render_result_report
+
+# the PBM (numba, scipy) loads when a PBM benchmark runs, not for `bench --help` or a benchmark script's --help
+pbm_grid = LazyModule("labreduce.pbm.grid")
 
 # ------------------------------------------------------------------------------------------------ script helpers
 # used by the benchmarks/*.py scripts so that each prints one JSON document on stdout with --json
