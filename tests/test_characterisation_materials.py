@@ -57,11 +57,12 @@ def test_run_picks_up_characterisation_folders(campaign, tmp_path, capsys, monke
     assert main(["run", str(campaign), "--out", str(out), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     # raw data untouched, and a second run elsewhere gives byte-identical characterisation outputs
-    assert main(["run", str(campaign), "--out", str(tmp_path / "again")]) == 0
+    # (without PDFs: their byte-identity across runs is the golden test of reports/examples/, same kinds)
+    assert main(["run", str(campaign), "--out", str(tmp_path / "again"), "--no-report"]) == 0
     capsys.readouterr()
     assert before == {str(p): sha256(p) for p in sorted(campaign.rglob("*")) if p.is_file()}
-    d1 = _digest(out)
-    assert len(d1) >= 20 and d1 == _digest(tmp_path / "again")
+    d1 = {k: v for k, v in _digest(out).items() if not k.endswith(".pdf")}
+    assert len(d1) >= 15 and d1 == _digest(tmp_path / "again")  # tables, figures, JSON of three kinds
     kinds = {e["kind"] for e in doc["experiments"]}
     assert {"indentation", "porosimetry", "edx"} <= kinds
     for k in ("indentation", "porosimetry", "edx"):
