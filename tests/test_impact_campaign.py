@@ -110,12 +110,16 @@ def test_run_writes_outputs_reproducibly_and_never_touches_raw_data(tmp_path, ca
     out1, out2 = tmp_path / "a", tmp_path / "b"
     code, _, err = run_cli("run", campaign, "--out", out1, capsys=capsys)
     assert code == 0, err
-    code, _, err = run_cli("run", campaign, "--out", out2, capsys=capsys)
+    # the rerun without PDFs: their byte-identity across runs is the golden test of reports/examples/ (the same
+    # impact workbooks, another process)
+    code, _, err = run_cli("run", campaign, "--out", out2, "--no-report", capsys=capsys)
     assert code == 0, err
     assert _tree_digest(RAW / "impact") == before
     d1, d2 = _tree_digest(out1), _tree_digest(out2)
     assert "impact_report.pdf" in d1 and "impact/runs.csv" in d1 and "impact/summary.json" in d1
-    assert d1 == d2  # byte-identical reruns, PDFs included
+    # byte-identical reruns: tables, figures, the kind's JSON (the top summary lists the PDFs written, so differs)
+    same = [k for k in d1 if not k.endswith(".pdf") and k not in ("summary.json", "labreduce_outputs.json")]
+    assert len(same) > 10 and {k: d1[k] for k in same} == {k: d2[k] for k in same}
     assert not list(out1.rglob(".*.tmp")) and not [p for p in out1.rglob(".*") if p.is_file()]
 
 
