@@ -89,11 +89,12 @@ def _bins(rows, start: int, j_n: int, file):
                      expected="a last row holding the upper bin edge alone")
 
 
-def _reported(kv: dict, axis: str) -> dict:
-    """The printed statistics, keyed with the x-axis unit; percentiles on a volume axis also as diameters."""
+def _reported(kv: dict, axis: str, names: dict = _STATS) -> dict:
+    """The printed statistics ``names`` (file key -> name), keyed with the x-axis unit; percentiles on a volume
+    axis also as diameters."""
     unit = "um3" if axis == "volume" else "um"
     rep = {}
-    for k, name in _STATS.items():
+    for k, name in names.items():
         v = T.optional_number(kv.get(k))
         if v is None:
             continue
@@ -182,14 +183,7 @@ def _run_axis(stats: dict, sp: dict, d0: float, file) -> str:
 
 def _run_reported(stats: dict, pct_x: list, pct_y: list, axis: str) -> dict:
     unit = "um3" if axis == "volume" else "um"
-    rep = {}
-    for k, name in _RUN_STATS.items():
-        v = T.optional_number(stats.get(k))
-        if v is None:
-            continue
-        rep[f"variance_{unit}^2" if name == "variance" else f"{name}_{unit}"] = v
-        if axis == "volume" and name in _PERCENTILES:
-            rep[f"{name}_um"] = float(diameter_from_volume(v))
+    rep = _reported(stats, axis, _RUN_STATS)
     for k, name in _RUN_PLAIN.items():
         v = T.optional_number(stats.get(k))
         if v is not None:
